@@ -1,0 +1,42 @@
+"""Discrete action tables and state vectors of dm_control environments, task-agnostic."""
+
+import itertools
+
+import numpy as np
+
+
+def action_table(env) -> tuple[tuple[str, ...], np.ndarray]:
+    """Names and control vectors ``(n_actions, n_actuators)`` of `env`'s discrete actions.
+
+    A task declares them as ``task.actions`` (a mapping name -> control vector). A task
+    without one (e.g. from `dm_control.suite`) gets every combination of
+    ``{-1, 0, +1}`` per actuator, clipped to the action spec.
+    """
+    table = getattr(env.task, "actions", None)
+    if table is not None:
+        names = tuple(table)
+        controls = np.array([np.asarray(table[name], dtype=float) for name in names])
+        return names, controls
+    spec = env.action_spec()
+    levels = np.array([-1.0, 0.0, 1.0])
+    combos = np.array(list(itertools.product(levels, repeat=spec.shape[0])))
+    controls = np.clip(combos, spec.minimum, spec.maximum)
+    names = tuple(",".join(f"{v:+g}" for v in row) for row in combos)
+    return names, controls
+
+
+def observation_vector(observation) -> np.ndarray:
+    """Flattens a dm_control observation (a dict of arrays) into one float vector."""
+    if isinstance(observation, dict):
+        parts = [np.ravel(np.asarray(value, dtype=float)) for value in observation.values()]
+        return np.concatenate(parts) if parts else np.zeros(0)
+    return np.ravel(np.asarray(observation, dtype=float))
+
+
+def state_vector(env) -> np.ndarray:
+    """The state vector of `env` now: ``task.state_vector(physics)`` where the task defines
+    one, else the flattened observation."""
+    task, physics = env.task, env.physics
+    if hasattr(task, "state_vector"):
+        return np.asarray(task.state_vector(physics), dtype=float)
+    return observation_vector(task.get_observation(physics))

@@ -1,0 +1,93 @@
+"""The paper's experiments as configurations plus one function each.
+
+`run_hill_car` is the whole model-based hill-car pipeline: one MSS from the goal with the
+neutral action -> RankSVM -> greedy depth-1 policy -> evaluation from seeded starts.
+Results are plain JSON-ready dicts: ``{"config", "episodes", "summary", "timings"}``.
+"""
+
+import dataclasses
+import math
+import time
+
+from diva import tasks
+from diva.evaluation import evaluate, summarize
+from diva.lookahead import GreedyPolicy
+from diva.mss import murphy_sequences
+from diva.ranking import RankSVM
+
+
+@dataclasses.dataclass
+class HillCarConfig:
+    """Model-based DIVA on the hill car (defaults: the paper's MSS, ranker by measurement;
+    see docs/hill_car.md)."""
+
+    friction: float = 0.01
+    mss_length: int = 1000  # states in the one MSS
+    behaviour: str = "neutral"
+    start: str = "target"  # the goal at rest
+    constraints: str = "sampled"
+    n_pairs: int = 2000
+    gamma: float = 1.0  # on states scaled to [0, 1]
+    C: float = 10.0
+    depth: int = 1
+    episodes: int = 20
+    seed: int = 0
+
+    def validate(self) -> None:
+        """Raises ValueError naming the first bad field."""
+        if not isinstance(self.friction, int | float) or math.isnan(self.friction):
+            raise ValueError(f"friction must be a number, got {self.friction!r}")
+        for name in ("mss_length", "n_pairs", "depth", "episodes"):
+            value = getattr(self, name)
+            minimum = 2 if name == "mss_length" else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+
+
+def make_hill_car(config: HillCarConfig):
+    """The hill-car environment of `config` (episode starts seeded by `evaluate`)."""
+    return tasks.load("hill_car", "reach_top",
+                      task_kwargs={"friction": config.friction, "random": config.seed})
+
+
+def learn_hill_car_utility(env, config: HillCarConfig) -> tuple[RankSVM, list]:
+    """The MSS of `config` on `env` and the RankSVM fitted to it."""
+    sequences = murphy_sequences(env, n=1, length=config.mss_length,
+                                 behaviour=config.behaviour, start=config.start,
+                                 seed=config.seed)
+    ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
+                     n_pairs=config.n_pairs, random_state=config.seed)
+    return ranker.fit(sequences), sequences
+
+
+def run_hill_car(config: HillCarConfig, progress: bool = False,
+                 record: bool = False) -> dict:
+    """Learns a utility and evaluates the greedy policy; returns a JSON-ready result.
+
+    With `record`, the result also holds ``"_artifacts"`` (the env, ranker, sequences and
+    recorded episodes) for recordings and figures; strip it before serialising.
+    """
+    config.validate()
+    env = make_hill_car(config)
+    t0 = time.perf_counter()
+    ranker, sequences = learn_hill_car_utility(env, config)
+    t1 = time.perf_counter()
+    policy = GreedyPolicy(env, ranker, depth=config.depth)
+    episodes = evaluate(env, policy, episodes=config.episodes, seed=config.seed,
+                        record=record, progress=progress)
+    t2 = time.perf_counter()
+    result = {
+        "config": {"task": "hill_car/reach_top", "method": "diva",
+                   **dataclasses.asdict(config)},
+        "episodes": [{k: e[k] for k in ("seed", "steps", "success", "return")}
+                     for e in episodes],
+        "summary": summarize(episodes),
+        "timings": {"learn_s": t1 - t0, "evaluate_s": t2 - t1,
+                    "decisions": policy.lookahead.calls},
+        "utility": {"support_vectors": len(ranker.dual_coef_),
+                    "constraints": ranker.n_constraints_},
+    }
+    if record:
+        result["_artifacts"] = {"env": env, "ranker": ranker, "sequences": sequences,
+                                "episodes": episodes}
+    return result

@@ -1,0 +1,118 @@
+"""Model-based DIVA: k-step look-ahead through a simulator, scored by a utility.
+
+The greedy policy of the paper is ``argmax_a U(tr(s, a))`` (depth 1) and, where actions act
+late, ``argmax_a max_a' U(tr(tr(s, a), a'))`` (depth 2). Each look-ahead action may be held
+for several control steps (`hold`) to see further ahead while re-deciding every step.
+"""
+
+import itertools
+from collections.abc import Callable
+
+import numpy as np
+
+from diva.simulator import MuJoCoSimulator, Simulator
+
+Utility = Callable[[np.ndarray], np.ndarray]
+
+
+def as_utility(utility) -> Utility:
+    """A batch utility ``(n, d) -> (n,)`` from a callable or an estimator with
+    `decision_function` (a fitted ranker)."""
+    if hasattr(utility, "decision_function"):
+        return utility.decision_function
+    if callable(utility):
+        return utility
+    raise TypeError(f"utility must be callable or have decision_function, got {utility!r}")
+
+
+class LookAhead:
+    """Scores every action sequence of length `depth` from the simulator's current state.
+
+    The tree is walked depth first: the state after each prefix is saved once into a
+    preallocated buffer and reused by all its children (``n + n^2 + ...`` action
+    applications, not ``depth * n^depth``); the leaves are scored by one batched utility
+    call; the root state is restored bit-exactly at the end.
+
+    Args:
+      simulator: a `Simulator` (e.g. `MuJoCoSimulator`).
+      utility: batch utility ``(n, d) -> (n,)`` or a fitted ranker.
+      depth: number of look-ahead actions (>= 1).
+      hold: control steps each look-ahead action is held (>= 1).
+    """
+
+    def __init__(self, simulator: Simulator, utility, depth: int = 1, hold: int = 1):
+        if not isinstance(depth, int | np.integer) or depth < 1:
+            raise ValueError(f"depth must be an integer >= 1, got {depth!r}")
+        if not isinstance(hold, int | np.integer) or hold < 1:
+            raise ValueError(f"hold must be an integer >= 1, got {hold!r}")
+        self.simulator = simulator
+        self.utility = as_utility(utility)
+        self.depth = int(depth)
+        self.hold = int(hold)
+        n = simulator.n_actions
+        self._buffers = [simulator.new_buffer() for _ in range(self.depth)]
+        self._n_leaves = n**self.depth
+        self._leaves: np.ndarray | None = None
+        self.calls = 0  # number of decisions made (for benchmarks)
+
+    def leaf_states(self) -> np.ndarray:
+        """State vectors ``(n_actions**depth, d)`` after every action sequence, in
+        lexicographic order of the actions (a buffer that the next call overwrites)."""
+        sim, buffers, n = self.simulator, self._buffers, self.simulator.n_actions
+        sim.save(buffers[0])
+        leaves = self._leaves
+        previous = None
+        for index, sequence in enumerate(itertools.product(range(n), repeat=self.depth)):
+            if previous is None:
+                level = 0  # the simulator is at the root already
+            else:
+                # Resume from the deepest saved prefix shared with the previous sequence.
+                level = next(i for i in range(self.depth) if sequence[i] != previous[i])
+                sim.restore(buffers[level])
+            for position in range(level, self.depth):
+                sim.step(sequence[position], self.hold)
+                if position + 1 < self.depth:
+                    sim.save(buffers[position + 1])
+            previous = sequence
+            state = sim.state_vector()
+            if leaves is None:
+                leaves = self._leaves = np.empty((self._n_leaves, state.shape[0]))
+            leaves[index] = state
+        sim.restore(buffers[0])
+        return leaves
+
+    def action_values(self) -> np.ndarray:
+        """For each first action, the best utility over the leaves below it."""
+        values = np.asarray(self.utility(self.leaf_states()), dtype=float)
+        self.calls += 1
+        return values.reshape(self.simulator.n_actions, -1).max(axis=1)
+
+    def best_action(self) -> int:
+        """The first action of the best sequence (ties go to the lowest index)."""
+        return int(np.argmax(self.action_values()))
+
+
+class GreedyPolicy:
+    """The greedy DIVA policy over a dm_control environment's own physics.
+
+    ``policy(time_step)`` returns the index (into the task's action table) of
+    ``argmax_a max_{a'...} U(tr(...tr(s, a)...))``, planned from ``env.physics`` as it is
+    when called, which it leaves unchanged.
+
+    Args:
+      env: a dm_control `Environment` (its discrete actions from `diva.action_table`).
+      utility: batch utility or fitted ranker.
+      depth: look-ahead depth (1 = the paper's hill car, 2 = its bicycle).
+      hold: control steps each look-ahead action is held.
+      simulator: optional transition model to plan with instead of ``env``'s physics.
+    """
+
+    def __init__(self, env, utility, depth: int = 1, hold: int = 1,
+                 simulator: Simulator | None = None):
+        self.env = env
+        self.simulator = simulator if simulator is not None else MuJoCoSimulator.from_env(env)
+        self.lookahead = LookAhead(self.simulator, utility, depth=depth, hold=hold)
+
+    def __call__(self, time_step=None) -> int:
+        del time_step  # the state is read from the simulator, which holds the full state
+        return self.lookahead.best_action()

@@ -1,0 +1,107 @@
+"""Murphy State Sequences (MSS): runs of easy, bad behaviour whose states get worse.
+
+The paper's two recipes are `behaviour` + `start` choices:
+- hill car: the constant ``"neutral"`` action from the ``"target"`` state (the car rolls
+  down from the goal and, with friction, loses energy forever);
+- bicycle: ``"random"`` actions from ``"random"`` states.
+
+Each sequence is an ``(length, d)`` array of state vectors, earlier = better.
+"""
+
+import numpy as np
+
+from diva.actions import action_table
+from diva.simulator import MuJoCoSimulator
+
+
+def _check_positive_int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _set_start(env, start, rng: np.random.Generator) -> None:
+    task, physics = env.task, env.physics
+    if isinstance(start, str) and start == "reset":
+        # The environment's own start distribution, seeded from `rng`.
+        task.random.seed(int(rng.integers(2**31)))
+        env.reset()
+        return
+    if not hasattr(task, "set_state"):
+        raise ValueError(
+            f"start={start!r} needs a task with set_state(physics, state); "
+            f"{type(task).__name__} has none, use start='reset'")
+    if isinstance(start, str):
+        if start == "target":
+            state = task.target_state
+        elif start == "random":
+            state = task.random_state(rng)
+        else:
+            raise ValueError(
+                f"start must be 'target', 'random', 'reset' or a state vector, got {start!r}")
+    else:
+        state = np.asarray(start, dtype=float)
+    with physics.reset_context():
+        task.set_state(physics, state)
+
+
+def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int = "neutral",
+                     start="target", seed: int | np.random.Generator | None = 0,
+                     stride: int = 1, stop_on_termination: bool = False) -> list[np.ndarray]:
+    """Generates `n` Murphy State Sequences on `env`'s physics.
+
+    Args:
+      env: a dm_control `Environment` with a discrete action table (`diva.action_table`).
+      n: number of sequences.
+      length: states per sequence (>= 2), the start state included.
+      behaviour: an action name or index held constant, or ``"random"`` (uniform).
+      start: ``"target"`` (the task's `target_state`), ``"random"`` (the task's
+        `random_state(rng)`), ``"reset"`` (the environment's own reset) or a state vector.
+      seed: seed or `numpy.random.Generator` for random starts and actions.
+      stride: control steps between recorded states.
+      stop_on_termination: end a sequence early when the task terminates (e.g. a fall);
+        such a sequence keeps its terminal state and may be shorter than `length`.
+
+    Returns:
+      A list of ``(length, d)`` arrays of state vectors, earlier = better. The
+      environment's physics is restored to its state before the call.
+    """
+    n = _check_positive_int("n", n, 1)
+    length = _check_positive_int("length", length, 2)
+    stride = _check_positive_int("stride", stride, 1)
+    names, _ = action_table(env)
+    if isinstance(behaviour, str) and behaviour != "random":
+        if behaviour not in names:
+            raise ValueError(
+                f"behaviour must be 'random' or an action of {list(names)}, got {behaviour!r}")
+        behaviour = names.index(behaviour)
+    elif not isinstance(behaviour, str):
+        if not 0 <= int(behaviour) < len(names):
+            raise ValueError(f"behaviour index must be in [0, {len(names)}), got {behaviour!r}")
+        behaviour = int(behaviour)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+
+    sim = MuJoCoSimulator.from_env(env)
+    saved = sim.new_buffer()
+    sim.save(saved)
+    sequences = []
+    try:
+        for _ in range(n):
+            _set_start(env, start, rng)
+            states = [sim.state_vector()]
+            ended = False
+            for _ in range(length - 1):
+                for _ in range(stride):
+                    action = int(rng.integers(len(names))) if behaviour == "random" else behaviour
+                    sim.step(action)
+                    ended = stop_on_termination and (
+                        env.task.get_termination(env.physics) is not None)
+                    if ended:
+                        break
+                states.append(sim.state_vector())
+                if ended:
+                    break
+            sequences.append(np.array(states))
+    finally:
+        sim.restore(saved)
+    return sequences

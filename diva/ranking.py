@@ -1,0 +1,252 @@
+"""Ranking SVM with a Gaussian kernel: the utility U that orders every MSS.
+
+Each constraint says state ``a`` is better than state ``b``: ``U(a) > U(b)``. With
+``U(x) = <w, phi(x)>`` for the Gaussian feature map ``phi`` this is a linear SVM on
+``phi(a) - phi(b)`` without a bias (Herbrich et al. 2000; Joachims 2002), solved exactly
+here as `sklearn.svm.SVC` on the precomputed pair kernel
+
+    K((a, b), (c, d)) = k(a, c) - k(a, d) - k(b, c) + k(b, d).
+
+Every pair is fed twice, as ``(a, b) -> +1`` and ``(b, a) -> -1``: the problem is then
+symmetric under ``bias -> -bias``, so libsvm's bias comes out 0 (checked in `fit`) and the
+solution is the bias-free ranking SVM. Each copy gets ``C / 2`` so that `C` is the cost of
+one violated constraint. The utility is expanded over the distinct support states,
+``U(x) = sum_j w_j k(x, z_j)``, so scoring costs one kernel row per support state.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
+from sklearn.svm import SVC
+
+_CONSTRAINTS = ("sampled", "consecutive", "all")
+_MAX_EXACT_PAIRS = 20_000  # the pair kernel is (2p)^2 doubles: 20k pairs = 12.8 GB
+
+
+def _check_sequences(sequences) -> list[np.ndarray]:
+    if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
+        sequences = [sequences]
+    sequences = [np.asarray(seq, dtype=float) for seq in sequences]
+    if not sequences:
+        raise ValueError("need at least one sequence, got none")
+    dims = {seq.shape[1] if seq.ndim == 2 else None for seq in sequences}
+    if None in dims or len(dims) != 1:
+        raise ValueError(
+            f"sequences must be 2-D (length, d) arrays of one d, got shapes "
+            f"{[seq.shape for seq in sequences]}")
+    for i, seq in enumerate(sequences):
+        if len(seq) < 2:
+            raise ValueError(f"sequence {i} has {len(seq)} state(s); an MSS needs at least 2")
+        if not np.all(np.isfinite(seq)):
+            raise ValueError(f"sequence {i} holds NaN or infinite states")
+    return sequences
+
+
+def sequence_pairs(lengths, constraints: str = "sampled", n_pairs: int = 2000,
+                   rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Indices ``(better, worse)`` into the stacked states of sequences of `lengths`.
+
+    - ``"consecutive"``: ``(t, t + 1)`` within each sequence;
+    - ``"all"``: every ``(i, j)`` with ``i < j`` within a sequence;
+    - ``"sampled"``: `n_pairs` distinct pairs ``i < j`` drawn uniformly from the ``"all"``
+      set (fewer if that set is smaller).
+    """
+    lengths = np.asarray(lengths, dtype=int)
+    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    if constraints == "consecutive":
+        better = np.concatenate([o + np.arange(n - 1) for o, n in zip(offsets, lengths)])
+        return better, better + 1
+    counts = lengths * (lengths - 1) // 2
+    if constraints == "all" or (constraints == "sampled" and counts.sum() <= n_pairs):
+        parts = [np.triu_indices(n, k=1) for n in lengths]
+        better = np.concatenate([o + i for o, (i, _) in zip(offsets, parts)])
+        worse = np.concatenate([o + j for o, (_, j) in zip(offsets, parts)])
+        return better, worse
+    if constraints != "sampled":
+        raise ValueError(f"constraints must be one of {_CONSTRAINTS}, got {constraints!r}")
+    rng = np.random.default_rng() if rng is None else rng
+    # Uniform over all within-sequence pairs: a sequence in proportion to its pair count,
+    # then two distinct positions in it. Repeated pairs are dropped (first draw kept) and
+    # more are drawn until there are n_pairs.
+    weights = counts / counts.sum()
+    drawn = np.empty((0, 2), dtype=int)
+    while True:
+        seq = rng.choice(len(lengths), size=2 * n_pairs, p=weights)
+        i = rng.integers(0, lengths[seq])
+        j = rng.integers(0, lengths[seq] - 1)
+        j = j + (j >= i)  # distinct from i
+        new = np.stack([np.minimum(i, j), np.maximum(i, j)], axis=1) + offsets[seq, None]
+        drawn = np.concatenate([drawn, new])
+        _, first = np.unique(drawn, axis=0, return_index=True)
+        if len(first) >= n_pairs:
+            pairs = drawn[np.sort(first)[:n_pairs]]
+            break
+    return pairs[:, 0], pairs[:, 1]
+
+
+class RankSVM(BaseEstimator):
+    """Exact Gaussian-kernel ranking SVM; `decision_function` is the learned utility.
+
+    Args:
+      gamma: Gaussian kernel width ``k(x, z) = exp(-gamma ||x - z||^2)`` on scaled states.
+      C: cost of one violated ranking constraint.
+      constraints: which pairs of an MSS become constraints, ``"sampled"``,
+        ``"consecutive"`` or ``"all"`` (see `sequence_pairs`).
+      n_pairs: number of sampled pairs (``constraints="sampled"``).
+      scale: ``"minmax"`` maps each state coordinate to [0, 1] over the training states;
+        ``None`` uses raw states.
+      random_state: seed for the pair sampling.
+
+    Attributes:
+      support_vectors_: ``(m, d)`` distinct support states (scaled).
+      dual_coef_: ``(m,)`` their weights ``w_j``.
+      scale_offset_, scale_factor_: the state scaling ``(x - offset) * factor``.
+      n_constraints_: number of ranking constraints fitted.
+    """
+
+    def __init__(self, gamma: float = 5.0, C: float = 10.0, constraints: str = "sampled",
+                 n_pairs: int = 2000, scale: str | None = "minmax", random_state=0):
+        self.gamma = gamma
+        self.C = C
+        self.constraints = constraints
+        self.n_pairs = n_pairs
+        self.scale = scale
+        self.random_state = random_state
+
+    # -- fitting -------------------------------------------------------------------------
+    def fit(self, sequences, y=None) -> RankSVM:
+        """Fits U so that the states of every sequence decrease (earlier = better).
+
+        Args:
+          sequences: a list of ``(length, d)`` arrays (or one such array).
+        """
+        del y
+        self._check_params()
+        sequences = _check_sequences(sequences)
+        rng = np.random.default_rng(self.random_state)
+        better, worse = sequence_pairs([len(s) for s in sequences], self.constraints,
+                                       self.n_pairs, rng)
+        return self._fit_indexed(np.concatenate(sequences), better, worse)
+
+    def fit_pairs(self, better, worse) -> RankSVM:
+        """Fits U so that ``U(better[i]) > U(worse[i])`` for each row i."""
+        self._check_params()
+        better = np.asarray(better, dtype=float)
+        worse = np.asarray(worse, dtype=float)
+        if better.ndim != 2 or better.shape != worse.shape or len(better) == 0:
+            raise ValueError(
+                f"better and worse must be non-empty (p, d) arrays of one shape, got "
+                f"{better.shape} and {worse.shape}")
+        if not (np.all(np.isfinite(better)) and np.all(np.isfinite(worse))):
+            raise ValueError("better/worse hold NaN or infinite states")
+        p = len(better)
+        return self._fit_indexed(np.concatenate([better, worse]), np.arange(p), p + np.arange(p))
+
+    def _check_params(self) -> None:
+        if not (isinstance(self.gamma, int | float) and self.gamma > 0):
+            raise ValueError(f"gamma must be a number > 0, got {self.gamma!r}")
+        if not (isinstance(self.C, int | float) and self.C > 0):
+            raise ValueError(f"C must be a number > 0, got {self.C!r}")
+        if self.constraints not in _CONSTRAINTS:
+            raise ValueError(f"constraints must be one of {_CONSTRAINTS}, got {self.constraints!r}")
+        if isinstance(self.n_pairs, bool) or not isinstance(self.n_pairs, int | np.integer) \
+                or self.n_pairs < 1:
+            raise ValueError(f"n_pairs must be an integer >= 1, got {self.n_pairs!r}")
+        if self.scale not in ("minmax", None):
+            raise ValueError(f"scale must be 'minmax' or None, got {self.scale!r}")
+
+    def _fit_indexed(self, states: np.ndarray, better: np.ndarray, worse: np.ndarray):
+        p = len(better)
+        if p > _MAX_EXACT_PAIRS:
+            raise ValueError(
+                f"{p} ranking constraints is too many for the exact kernel RankSVM "
+                f"(max {_MAX_EXACT_PAIRS}); use constraints='sampled' with fewer n_pairs")
+        if self.scale == "minmax":
+            lo, hi = states.min(axis=0), states.max(axis=0)
+            span = np.where(hi > lo, hi - lo, 1.0)
+            self.scale_offset_, self.scale_factor_ = lo, 1.0 / span
+        else:
+            self.scale_offset_ = np.zeros(states.shape[1])
+            self.scale_factor_ = np.ones(states.shape[1])
+        z = self._scaled(states)
+        # Only states that appear in a constraint enter the kernel.
+        used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)
+        z = z[used]
+        b, w = inverse[:p], inverse[p:]
+        k = self._kernel(z, z)
+        pair = k[np.ix_(b, b)] - k[np.ix_(b, w)] - k[np.ix_(w, b)] + k[np.ix_(w, w)]
+        gram = np.block([[pair, -pair], [-pair, pair]])
+        labels = np.concatenate([np.ones(p), -np.ones(p)])
+        svc = SVC(kernel="precomputed", C=self.C / 2.0, tol=1e-4, cache_size=500)
+        svc.fit(gram, labels)
+        scale = max(1.0, float(np.abs(svc.dual_coef_).max()))
+        if abs(float(svc.intercept_[0])) > 1e-3 * scale:
+            # Not expected for the mirrored problem; a large bias would mean the solver
+            # stopped early and the utility is not the bias-free ranking SVM.
+            raise RuntimeError(f"ranking SVM bias {svc.intercept_[0]:.3g} != 0")
+        # Expand U(x) = sum_s coef_s (k(x, z_b(s)) - k(x, z_w(s))), mirrored copies flipped.
+        coef = svc.dual_coef_[0]
+        sample = svc.support_
+        sign = np.where(sample < p, 1.0, -1.0)
+        pair_index = sample % p
+        weights = np.zeros(len(z))
+        np.add.at(weights, b[pair_index], sign * coef)
+        np.add.at(weights, w[pair_index], -sign * coef)
+        keep = weights != 0.0
+        self.support_vectors_ = z[keep]
+        self.dual_coef_ = weights[keep]
+        self._sv_sq = np.einsum("ij,ij->i", self.support_vectors_, self.support_vectors_)
+        self.n_constraints_ = p
+        self.n_features_in_ = states.shape[1]
+        return self
+
+    # -- the utility ---------------------------------------------------------------------
+    def decision_function(self, states) -> np.ndarray:
+        """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
+        if not hasattr(self, "dual_coef_"):
+            raise NotFittedError("this RankSVM is not fitted yet; call fit or fit_pairs first")
+        x = np.asarray(states, dtype=float)
+        one = x.ndim == 1
+        x = np.atleast_2d(x)
+        if x.shape[1] != self.n_features_in_:
+            raise ValueError(f"expected states with {self.n_features_in_} features, got {x.shape}")
+        values = self._kernel(self._scaled(x), self.support_vectors_, self._sv_sq) @ self.dual_coef_
+        return values[0] if one else values
+
+    def _scaled(self, states: np.ndarray) -> np.ndarray:
+        return (states - self.scale_offset_) * self.scale_factor_
+
+    def _kernel(self, x: np.ndarray, z: np.ndarray, z_sq: np.ndarray | None = None) -> np.ndarray:
+        z_sq = np.einsum("ij,ij->i", z, z) if z_sq is None else z_sq
+        sq = np.einsum("ij,ij->i", x, x)[:, None] + z_sq[None, :] - 2.0 * (x @ z.T)
+        np.maximum(sq, 0.0, out=sq)
+        return np.exp(-self.gamma * sq)
+
+    # -- persistence (no pickle) -------------------------------------------------------
+    def save(self, path) -> None:
+        """Writes the fitted utility to an ``.npz`` file (parameters as JSON inside)."""
+        if not hasattr(self, "dual_coef_"):
+            raise NotFittedError("cannot save an unfitted RankSVM")
+        np.savez(path, params=np.array(json.dumps(self.get_params())),
+                 support_vectors=self.support_vectors_, dual_coef=self.dual_coef_,
+                 scale_offset=self.scale_offset_, scale_factor=self.scale_factor_,
+                 n_constraints=self.n_constraints_)
+
+    @classmethod
+    def load(cls, path) -> RankSVM:
+        """Reads a utility written by `save` (``allow_pickle=False``)."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            ranker = cls(**json.loads(str(data["params"])))
+            ranker.support_vectors_ = data["support_vectors"]
+            ranker.dual_coef_ = data["dual_coef"]
+            ranker.scale_offset_ = data["scale_offset"]
+            ranker.scale_factor_ = data["scale_factor"]
+            ranker.n_constraints_ = int(data["n_constraints"])
+        ranker.n_features_in_ = ranker.support_vectors_.shape[1]
+        ranker._sv_sq = np.einsum("ij,ij->i", ranker.support_vectors_, ranker.support_vectors_)
+        return ranker

@@ -1,0 +1,120 @@
+"""The transition-model interface the look-ahead plans through, and its MuJoCo implementation.
+
+A `Simulator` holds one current state and can save it into a preallocated buffer, restore
+it, apply a discrete action for a number of control steps, and read the state vector.
+Anything with these five members can stand in for MuJoCo (e.g. an analytic model).
+"""
+
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from diva.actions import action_table, observation_vector
+
+# Everything mj_step reads (qpos, qvel, act, warm-start, ctrl, applied forces, mocap,
+# eq_active, time, ...). mjSTATE_FULLPHYSICS would miss ctrl and the warm-start.
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+
+
+class Simulator(Protocol):
+    """A transition model with a save/restore-able current state and discrete actions."""
+
+    n_actions: int
+
+    def new_buffer(self) -> np.ndarray:
+        """A buffer that `save` can fill."""
+
+    def save(self, buffer: np.ndarray) -> None:
+        """Copies the full current state into `buffer`."""
+
+    def restore(self, buffer: np.ndarray) -> None:
+        """Makes the state saved in `buffer` current again."""
+
+    def step(self, action: int, repeat: int = 1) -> None:
+        """Applies action `action` for `repeat` control steps."""
+
+    def state_vector(self) -> np.ndarray:
+        """The state vector of the current state (raises on NaN)."""
+
+
+class PhysicsDivergenceError(RuntimeError):
+    """The simulation produced NaN/inf or MuJoCo reported an unstable acceleration."""
+
+
+class MuJoCoSimulator:
+    """`Simulator` over the live physics of a dm_control environment.
+
+    It steps the environment's own `MjModel`/`MjData` with raw `mj_step` calls (no Python
+    per physics step) and saves the full integration state with `mj_getState`, so
+    save -> step -> restore leaves the physics bit-identical.
+
+    Args:
+      physics: a `dm_control.mujoco.Physics`.
+      controls: ``(n_actions, n_actuators)`` control vector of each discrete action.
+      n_sub_steps: physics steps per control step.
+      task: the dm_control task; its ``state_vector(physics)`` is used where it has one
+        (it must then read only qpos/qvel/act), else its flattened observation after
+        `mj_forward`; with no task, the state vector is (qpos, qvel).
+    """
+
+    def __init__(self, physics, controls: np.ndarray, n_sub_steps: int, task=None):
+        controls = np.asarray(controls, dtype=float)
+        if controls.ndim != 2 or controls.shape[1] != physics.model.nu:
+            raise ValueError(
+                f"controls must have shape (n_actions, {physics.model.nu}), got {controls.shape}")
+        if n_sub_steps < 1:
+            raise ValueError(f"n_sub_steps must be >= 1, got {n_sub_steps}")
+        self.physics = physics
+        self.controls = controls
+        self.n_actions = len(controls)
+        self.n_sub_steps = int(n_sub_steps)
+        self.task = task
+        self._model = physics.model.ptr
+        self._data = physics.data.ptr
+        self._state_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
+        self._fast_state = task is not None and hasattr(task, "state_vector")
+        # dm_control's legacy step finishes a step begun by the previous one, so it needs the
+        # derived quantities of the current state; recompute them after a restore.
+        self._forward_on_restore = bool(getattr(physics, "legacy_step", True))
+
+    @classmethod
+    def from_env(cls, env) -> "MuJoCoSimulator":
+        """The simulator of a dm_control `Environment`, with its discrete action table."""
+        _, controls = action_table(env)
+        physics = env.physics
+        n_sub_steps = round(env.control_timestep() / physics.model.opt.timestep)
+        return cls(physics, controls, n_sub_steps, task=env.task)
+
+    def new_buffer(self) -> np.ndarray:
+        return np.empty(self._state_size)
+
+    def save(self, buffer: np.ndarray) -> None:
+        mujoco.mj_getState(self._model, self._data, buffer, _STATE_SPEC)
+
+    def restore(self, buffer: np.ndarray) -> None:
+        mujoco.mj_setState(self._model, self._data, buffer, _STATE_SPEC)
+        if self._forward_on_restore:
+            mujoco.mj_forward(self._model, self._data)
+
+    def step(self, action: int, repeat: int = 1) -> None:
+        data = self._data
+        data.ctrl[:] = self.controls[action]
+        warnings = data.warning[_BADQACC].number
+        mujoco.mj_step(self._model, data, self.n_sub_steps * repeat)
+        if data.warning[_BADQACC].number != warnings:
+            raise PhysicsDivergenceError(
+                f"MuJoCo reported an unstable acceleration at t = {data.time:.4f} s")
+
+    def state_vector(self) -> np.ndarray:
+        if self._fast_state:
+            state = np.asarray(self.task.state_vector(self.physics), dtype=float)
+        elif self.task is None:
+            state = np.concatenate([self._data.qpos, self._data.qvel])
+        else:
+            mujoco.mj_forward(self._model, self._data)
+            state = observation_vector(self.task.get_observation(self.physics))
+        if not np.all(np.isfinite(state)):
+            raise PhysicsDivergenceError(f"non-finite state vector {state}")
+        return state

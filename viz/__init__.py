@@ -1,0 +1,1 @@
+"""Rerun recordings and matplotlib figures (see the visualisation issue)."""
