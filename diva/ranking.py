@@ -59,13 +59,14 @@ def sequence_pairs(lengths, constraints: str = "sampled", n_pairs: int = 2000,
     lengths = np.asarray(lengths, dtype=int)
     offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
     if constraints == "consecutive":
-        better = np.concatenate([o + np.arange(n - 1) for o, n in zip(offsets, lengths)])
+        better = np.concatenate(
+            [o + np.arange(n - 1) for o, n in zip(offsets, lengths, strict=True)])
         return better, better + 1
     counts = lengths * (lengths - 1) // 2
     if constraints == "all" or (constraints == "sampled" and counts.sum() <= n_pairs):
         parts = [np.triu_indices(n, k=1) for n in lengths]
-        better = np.concatenate([o + i for o, (i, _) in zip(offsets, parts)])
-        worse = np.concatenate([o + j for o, (_, j) in zip(offsets, parts)])
+        better = np.concatenate([o + i for o, (i, _) in zip(offsets, parts, strict=True)])
+        worse = np.concatenate([o + j for o, (_, j) in zip(offsets, parts, strict=True)])
         return better, worse
     if constraints != "sampled":
         raise ValueError(f"constraints must be one of {_CONSTRAINTS}, got {constraints!r}")
@@ -153,7 +154,8 @@ class RankSVM(BaseEstimator):
         if not (isinstance(self.C, int | float) and self.C > 0):
             raise ValueError(f"C must be a number > 0, got {self.C!r}")
         if self.constraints not in _CONSTRAINTS:
-            raise ValueError(f"constraints must be one of {_CONSTRAINTS}, got {self.constraints!r}")
+            raise ValueError(
+                f"constraints must be one of {_CONSTRAINTS}, got {self.constraints!r}")
         if isinstance(self.n_pairs, bool) or not isinstance(self.n_pairs, int | np.integer) \
                 or self.n_pairs < 1:
             raise ValueError(f"n_pairs must be an integer >= 1, got {self.n_pairs!r}")
@@ -215,7 +217,8 @@ class RankSVM(BaseEstimator):
         x = np.atleast_2d(x)
         if x.shape[1] != self.n_features_in_:
             raise ValueError(f"expected states with {self.n_features_in_} features, got {x.shape}")
-        values = self._kernel(self._scaled(x), self.support_vectors_, self._sv_sq) @ self.dual_coef_
+        kernel = self._kernel(self._scaled(x), self.support_vectors_, self._sv_sq)
+        values = kernel @ self.dual_coef_
         return values[0] if one else values
 
     def _scaled(self, states: np.ndarray) -> np.ndarray:

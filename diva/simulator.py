@@ -15,7 +15,9 @@ from diva.actions import action_table, observation_vector
 # Everything mj_step reads (qpos, qvel, act, warm-start, ctrl, applied forces, mocap,
 # eq_active, time, ...). mjSTATE_FULLPHYSICS would miss ctrl and the warm-start.
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
-_BADQACC = mujoco.mjtWarning.mjWARN_BADQACC
+# On these MuJoCo resets the data to the model's defaults and carries on; we raise instead.
+_INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 class Simulator(Protocol):
@@ -40,7 +42,7 @@ class Simulator(Protocol):
 
 
 class PhysicsDivergenceError(RuntimeError):
-    """The simulation produced NaN/inf or MuJoCo reported an unstable acceleration."""
+    """The simulation produced NaN/inf, or MuJoCo reported an unstable state."""
 
 
 class MuJoCoSimulator:
@@ -101,11 +103,13 @@ class MuJoCoSimulator:
     def step(self, action: int, repeat: int = 1) -> None:
         data = self._data
         data.ctrl[:] = self.controls[action]
-        warnings = data.warning[_BADQACC].number
+        warning = data.warning
+        before = [warning[kind].number for kind in _INSTABILITY]
         mujoco.mj_step(self._model, data, self.n_sub_steps * repeat)
-        if data.warning[_BADQACC].number != warnings:
+        if [warning[kind].number for kind in _INSTABILITY] != before:
             raise PhysicsDivergenceError(
-                f"MuJoCo reported an unstable acceleration at t = {data.time:.4f} s")
+                f"MuJoCo reported an unstable simulation (NaN/huge qpos, qvel or qacc) at "
+                f"t = {data.time:.4f} s")
 
     def state_vector(self) -> np.ndarray:
         if self._fast_state:

@@ -50,6 +50,7 @@ _DEFAULT_TIME_LIMIT = 30.0  # s = 1,000 control steps
 _GOAL_POSITION = 0.5  # m, the classic goal
 _START_RANGE = (-0.6, -0.4)  # m, the classic start region (at rest)
 _POSITION_RANGE = (-1.2, 0.6)  # m, the joint range of `x` in the model
+_LIMIT_SLACK = 0.01  # m, tolerated penetration of the soft joint limits
 _SPEED_BOUND = 2.1  # m/s, > the speed at the valley after falling from the goal
 _MAX_FRICTION = 0.05
 
@@ -238,6 +239,8 @@ class ReachTop(base.Task):
         state = np.asarray(state, dtype=float)
         if state.shape != (2,) or not np.all(np.isfinite(state)):
             raise ValueError(f"hill_car state must be finite (position, speed), got {state!r}")
-        if not _POSITION_RANGE[0] <= state[0] <= _POSITION_RANGE[1]:
-            raise ValueError(f"hill_car position must be in {_POSITION_RANGE} m, got {state[0]}")
+        # The joint limits are soft: a car hitting the wall goes a few mm past -1.2 m.
+        lo, hi = _POSITION_RANGE[0] - _LIMIT_SLACK, _POSITION_RANGE[1] + _LIMIT_SLACK
+        if not lo <= state[0] <= hi:
+            raise ValueError(f"hill_car position must be in [{lo}, {hi}] m, got {state[0]}")
         return float(state[0]), float(state[1])

@@ -1,0 +1,52 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from diva import cli
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "diva.cli", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_json_output_is_exactly_one_object():
+    done = run_cli("hill-car", "--friction", "0.01", "--episodes", "2", "--mss-length", "300",
+                   "--rank-pairs", "300", "--json", "--seed", "4")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)  # raises if anything else is on stdout
+    assert result["config"]["friction"] == 0.01 and result["config"]["seed"] == 4
+    assert [e["seed"] for e in result["episodes"]] == [4, 5]
+    assert {"success_rate", "median_steps"} <= set(result["summary"])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["hill-car", "--friction", "0.2"], "friction must be in [0, 0.05]"),
+        (["hill-car", "--friction", "nan"], "finite number"),
+        (["hill-car", "--friction", "abc"], "expected a number"),
+        (["hill-car", "--episodes", "0"], ">= 1"),
+        (["hill-car", "--mss-length", "1"], "mss_length"),
+        (["hill-car", "--gamma", "-1"], "gamma"),
+        (["fly"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_nonzero_with_one_line(args, message, capsys):
+    try:
+        code = cli.main(args)
+    except SystemExit as exit_info:  # argparse's own errors
+        code = exit_info.code
+    captured = capsys.readouterr()
+    assert code == 2
+    lines = [line for line in captured.err.splitlines() if line.startswith("diva: error")]
+    assert len(lines) == 1 and message in lines[0], captured.err
+    assert "Traceback" not in captured.err
+
+
+def test_help_lists_the_commands():
+    done = run_cli("--help")
+    assert done.returncode == 0
+    assert "demo" in done.stdout and "hill-car" in done.stdout

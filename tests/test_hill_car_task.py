@@ -1,0 +1,139 @@
+import math
+
+import numpy as np
+import pytest
+from diva.tasks import hill_car
+
+import diva
+from diva import tasks
+
+
+def test_registry_lists_the_hill_car():
+    assert ("hill_car", "reach_top") in tasks.ALL_TASKS
+
+
+@pytest.mark.parametrize(
+    ("domain", "task", "kwargs", "message"),
+    [
+        ("nope", "reach_top", {}, "valid domains"),
+        ("hill_car", "nope", {}, "valid tasks"),
+        ("hill_car", "reach_top", {"friction": 0.06}, r"\[0, 0.05\]"),
+        ("hill_car", "reach_top", {"friction": -0.01}, r"\[0, 0.05\]"),
+        ("hill_car", "reach_top", {"friction": math.nan}, r"\[0, 0.05\]"),
+        ("hill_car", "reach_top", {"frictoin": 0.01}, "unexpected keyword"),
+        ("hill_car", "reach_top", {"initial_state": (0.0, math.nan)}, "finite"),
+    ],
+)
+def test_bad_load_arguments_raise_value_error(domain, task, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        tasks.load(domain, task, kwargs)
+
+
+def test_friction_must_be_a_number():
+    with pytest.raises(TypeError, match="number"):
+        tasks.load("hill_car", "reach_top", {"friction": "0.01"})
+
+
+def test_observation_spec_actions_and_reward():
+    env = tasks.load("hill_car", "reach_top", {"random": 3})
+    time_step = env.reset()
+    assert list(time_step.observation) == ["position", "speed"]
+    position = time_step.observation["position"][0]
+    assert -0.6 <= position <= -0.4
+    assert time_step.observation["speed"][0] == 0.0
+    names, controls = diva.action_table(env)
+    assert names == ("backward", "neutral", "forward")
+    np.testing.assert_array_equal(controls[:, 0], [-1.0, 0.0, 1.0])
+    time_step = env.step(controls[1])
+    assert time_step.reward == -1.0
+    # The car sits on the track.
+    assert env.physics.constraint_error() < 1e-4
+
+
+def test_seeded_starts_are_reproducible():
+    a = tasks.load("hill_car", "reach_top", {"random": 7}).reset().observation["position"]
+    b = tasks.load("hill_car", "reach_top", {"random": 7}).reset().observation["position"]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_episode_terminates_at_the_goal_and_respects_the_time_limit():
+    env = tasks.load("hill_car", "reach_top", {"initial_state": (0.45, 1.0)})
+    time_step = env.reset()
+    steps = 0
+    while not time_step.last():
+        time_step = env.step([1.0])
+        steps += 1
+    assert time_step.discount == 0.0  # terminated, not truncated
+    assert env.physics.track_position() >= hill_car.ReachTop.goal_position
+    assert steps < 20
+
+    env = tasks.load("hill_car", "reach_top", {"time_limit": 0.3})  # 10 control steps
+    time_step = env.reset()
+    steps = 0
+    while not time_step.last():
+        time_step = env.step([0.0])
+        steps += 1
+    assert steps == 10 and time_step.discount == 1.0
+
+
+def test_target_state_is_the_goal_at_rest_and_rolls_back():
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.0})
+    np.testing.assert_array_equal(env.task.target_state, [0.5, 0.0])
+    (sequence,) = diva.murphy_sequences(env, n=1, length=50, behaviour="neutral")
+    assert sequence[-1, 0] < 0.45 and sequence[-1, 1] < 0.0
+
+
+def energy_over(env, steps, action=1):
+    sim = diva.MuJoCoSimulator.from_env(env)
+    energies = [env.physics.mechanical_energy()]
+    for _ in range(steps):
+        sim.step(action)
+        energies.append(env.physics.mechanical_energy())
+    return np.array(energies)
+
+
+def test_energy_is_conserved_at_zero_friction():
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.0, "initial_state": (-1.0, 0.0)})
+    env.reset()
+    floor = env.physics.mass() * 9.81 * env.physics.track_height(-math.pi / 6)
+    energies = energy_over(env, 500)
+    drift = np.abs(energies - energies[0]).max() / (energies[0] - floor)
+    assert drift < 0.005
+
+
+@pytest.mark.parametrize("friction", [0.005, 0.01, 0.02])
+def test_neutral_mss_from_the_top_loses_energy_every_step(friction):
+    env = tasks.load("hill_car", "reach_top", {"friction": friction})
+    env.task.set_state(env.physics, env.task.target_state)
+    energies = energy_over(env, 1000)
+    assert np.all(np.diff(energies) < 0.0)
+
+
+def test_friction_removes_the_fraction_of_speed_per_control_step():
+    env = tasks.load("hill_car", "reach_top",
+                     {"friction": 0.02, "initial_state": (-math.pi / 6, 1.0)})
+    env.reset()
+    env.physics.model.opt.gravity[:] = 0.0
+    speed = np.linalg.norm(env.physics.data.qvel)
+    diva.MuJoCoSimulator.from_env(env).step(1)
+    assert np.linalg.norm(env.physics.data.qvel) / speed == pytest.approx(0.98, abs=2e-4)
+
+
+def test_engine_cannot_climb_straight_from_the_valley():
+    env = tasks.load("hill_car", "reach_top", {"initial_state": (-math.pi / 6, 0.0)})
+    env.reset()
+    sim = diva.MuJoCoSimulator.from_env(env)
+    highest = -np.inf
+    for _ in range(300):
+        sim.step(2)  # forward
+        highest = max(highest, env.physics.track_position())
+    assert highest < 0.0
+
+
+def test_mjcf_loads_from_package_data():
+    from diva import models
+
+    xml = models.read("hill_car.xml")
+    assert "<mujoco" in xml
+    with pytest.raises(FileNotFoundError):
+        models.read("missing.xml")
