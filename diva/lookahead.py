@@ -53,27 +53,27 @@ class LookAhead:
         self._buffers = [simulator.new_buffer() for _ in range(self.depth)]
         self._n_leaves = n**self.depth
         self._leaves: np.ndarray | None = None
+        # The walk, planned once: for each leaf (lexicographic order), the deepest level
+        # whose saved prefix it shares with the previous leaf, from which it resumes.
+        sequences = list(itertools.product(range(n), repeat=self.depth))
+        self._plan = [(0, 0, sequences[0])] + [
+            (i, next(k for k in range(self.depth) if seq[k] != prev[k]), seq)
+            for i, (prev, seq) in enumerate(itertools.pairwise(sequences), start=1)]
         self.calls = 0  # number of decisions made (for benchmarks)
 
     def leaf_states(self) -> np.ndarray:
         """State vectors ``(n_actions**depth, d)`` after every action sequence, in
         lexicographic order of the actions (a buffer that the next call overwrites)."""
-        sim, buffers, n = self.simulator, self._buffers, self.simulator.n_actions
+        sim, buffers, depth, hold = self.simulator, self._buffers, self.depth, self.hold
         sim.save(buffers[0])
         leaves = self._leaves
-        previous = None
-        for index, sequence in enumerate(itertools.product(range(n), repeat=self.depth)):
-            if previous is None:
-                level = 0  # the simulator is at the root already
-            else:
-                # Resume from the deepest saved prefix shared with the previous sequence.
-                level = next(i for i in range(self.depth) if sequence[i] != previous[i])
+        for index, level, sequence in self._plan:
+            if index:  # the first sequence starts from the root, where the simulator is
                 sim.restore(buffers[level])
-            for position in range(level, self.depth):
-                sim.step(sequence[position], self.hold)
-                if position + 1 < self.depth:
+            for position in range(level, depth):
+                sim.step(sequence[position], hold)
+                if position + 1 < depth:
                     sim.save(buffers[position + 1])
-            previous = sequence
             state = sim.state_vector()
             if leaves is None:
                 leaves = self._leaves = np.empty((self._n_leaves, state.shape[0]))
@@ -85,6 +85,8 @@ class LookAhead:
         """For each first action, the best utility over the leaves below it."""
         values = np.asarray(self.utility(self.leaf_states()), dtype=float)
         self.calls += 1
+        if self.depth == 1:
+            return values
         return values.reshape(self.simulator.n_actions, -1).max(axis=1)
 
     def best_action(self) -> int:

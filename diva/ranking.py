@@ -202,9 +202,9 @@ class RankSVM(BaseEstimator):
         keep = weights != 0.0
         self.support_vectors_ = z[keep]
         self.dual_coef_ = weights[keep]
-        self._sv_sq = np.einsum("ij,ij->i", self.support_vectors_, self.support_vectors_)
         self.n_constraints_ = p
         self.n_features_in_ = states.shape[1]
+        self._prepare()
         return self
 
     # -- the utility ---------------------------------------------------------------------
@@ -213,22 +213,31 @@ class RankSVM(BaseEstimator):
         if not hasattr(self, "dual_coef_"):
             raise NotFittedError("this RankSVM is not fitted yet; call fit or fit_pairs first")
         x = np.asarray(states, dtype=float)
-        one = x.ndim == 1
-        x = np.atleast_2d(x)
-        if x.shape[1] != self.n_features_in_:
-            raise ValueError(f"expected states with {self.n_features_in_} features, got {x.shape}")
-        kernel = self._kernel(self._scaled(x), self.support_vectors_, self._sv_sq)
-        values = kernel @ self.dual_coef_
-        return values[0] if one else values
+        if x.ndim == 1:
+            return self.decision_function(x[None, :])[0]
+        if x.ndim != 2 or x.shape[1] != self.n_features_in_:
+            raise ValueError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
+        # The hot path of every look-ahead decision: few numpy calls on small arrays.
+        z = x * self.scale_factor_ - self._offset_scaled
+        sq = (z * z).sum(axis=1)[:, None] + self._sv_sq - 2.0 * (z @ self._sv_t)
+        np.maximum(sq, 0.0, out=sq)
+        sq *= -self.gamma
+        np.exp(sq, out=sq)
+        return sq @ self.dual_coef_
 
     def _scaled(self, states: np.ndarray) -> np.ndarray:
         return (states - self.scale_offset_) * self.scale_factor_
 
-    def _kernel(self, x: np.ndarray, z: np.ndarray, z_sq: np.ndarray | None = None) -> np.ndarray:
-        z_sq = np.einsum("ij,ij->i", z, z) if z_sq is None else z_sq
-        sq = np.einsum("ij,ij->i", x, x)[:, None] + z_sq[None, :] - 2.0 * (x @ z.T)
+    def _kernel(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        sq = (x * x).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (x @ z.T)
         np.maximum(sq, 0.0, out=sq)
         return np.exp(-self.gamma * sq)
+
+    def _prepare(self) -> None:
+        """Derived arrays of the fitted utility for fast scoring."""
+        self._offset_scaled = self.scale_offset_ * self.scale_factor_
+        self._sv_t = np.ascontiguousarray(self.support_vectors_.T)
+        self._sv_sq = (self.support_vectors_**2).sum(axis=1)
 
     # -- persistence (no pickle) -------------------------------------------------------
     def save(self, path) -> None:
@@ -251,5 +260,5 @@ class RankSVM(BaseEstimator):
             ranker.scale_factor_ = data["scale_factor"]
             ranker.n_constraints_ = int(data["n_constraints"])
         ranker.n_features_in_ = ranker.support_vectors_.shape[1]
-        ranker._sv_sq = np.einsum("ij,ij->i", ranker.support_vectors_, ranker.support_vectors_)
+        ranker._prepare()
         return ranker

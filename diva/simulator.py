@@ -5,6 +5,7 @@ it, apply a discrete action for a number of control steps, and read the state ve
 Anything with these five members can stand in for MuJoCo (e.g. an analytic model).
 """
 
+import math
 from typing import Protocol
 
 import mujoco
@@ -35,7 +36,24 @@ class Simulator(Protocol):
         """Makes the state saved in `buffer` current again."""
 
     def step(self, action: int, repeat: int = 1) -> None:
-        """Applies action `action` for `repeat` control steps."""
+        data = self._data
+        data.ctrl[:] = self.controls[action]
+        n = self.n_sub_steps * repeat
+        time = data.time
+        mujoco.mj_step(self._model, data, n)
+        # On an unstable state MuJoCo warns, resets the data (time -> 0) and carries on.
+        # Time not advancing by n steps shows that cheaply; from t < dt a reset would not
+        # show in the time, so the warning counters are read there.
+        if abs(data.time - time - n * self._dt) > 0.5 * self._dt or time < self._dt:
+            self._check_warnings()
+
+    def _check_warnings(self) -> None:
+        counts = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
+        if counts != self._warnings:
+            self._warnings = counts
+            raise PhysicsDivergenceError(
+                "MuJoCo reported an unstable simulation (NaN or huge qpos, qvel or qacc) and "
+                f"reset the data (now t = {self._data.time:.4f} s)")
 
     def state_vector(self) -> np.ndarray:
         """The state vector of the current state (raises on NaN)."""
@@ -80,6 +98,8 @@ class MuJoCoSimulator:
         # dm_control's legacy step finishes a step begun by the previous one, so it needs the
         # derived quantities of the current state; recompute them after a restore.
         self._forward_on_restore = bool(getattr(physics, "legacy_step", True))
+        self._dt = float(physics.model.opt.timestep)
+        self._warnings = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
 
     @classmethod
     def from_env(cls, env) -> "MuJoCoSimulator":
@@ -119,6 +139,6 @@ class MuJoCoSimulator:
         else:
             mujoco.mj_forward(self._model, self._data)
             state = observation_vector(self.task.get_observation(self.physics))
-        if not np.all(np.isfinite(state)):
+        if not math.isfinite(state.sum()):  # any NaN or inf makes the sum non-finite
             raise PhysicsDivergenceError(f"non-finite state vector {state}")
         return state
