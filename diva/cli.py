@@ -2,12 +2,16 @@
 logs to stderr; bad input exits 2 with one line, no traceback."""
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
 import time
 
 from diva.experiments import HillCarConfig, run_hill_car
+
+_BICYCLE_OPTIONS = ("mss", "length", "stride", "until", "start_angle", "start_rate", "mirror",
+                    "constraints", "n_pairs", "gamma", "C", "depth", "hold", "actions", "steps")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -75,7 +79,63 @@ def build_parser() -> argparse.ArgumentParser:
         "hill-car", help="learn a utility from one MSS and drive the hill car with it")
     _add_run_options(hill)
     _add_hill_car_options(hill, HillCarConfig())
+
+    bike = commands.add_parser(
+        "bicycle", help="learn utilities from Murphy sequences and balance the bicycle",
+        description="Each run learns a new utility from fresh MSS and balances from "
+                    "upright. --recipe picks the base setting (paper: 20 MSS x 5 states "
+                    "from random states, no prior; diva: the variant found in "
+                    "docs/bicycle.md); the other options override single fields.")
+    _add_run_options(bike)
+    bike.add_argument("--runs", type=_positive_int, default=1, help="independent runs")
+    bike.add_argument("--model", choices=("mujoco", "randlov"), default="mujoco",
+                      help="MuJoCo bicycle or Randløv's analytic equations")
+    bike.add_argument("--recipe", choices=("diva", "paper"), default="diva")
+    bike.add_argument("--mss", type=_positive_int, help="number of Murphy sequences")
+    bike.add_argument("--length", type=_positive_int, help="states per MSS (>= 2)")
+    bike.add_argument("--stride", type=_positive_int, help="control steps between MSS states")
+    bike.add_argument("--until", choices=("length", "fall"), help="what ends an MSS")
+    bike.add_argument("--start-angle", type=_finite_float, help="MSS start angles, ± rad")
+    bike.add_argument("--start-rate", type=_finite_float, help="MSS start rates, ± rad/s")
+    bike.add_argument("--mirror", action=argparse.BooleanOptionalAction,
+                      help="symmetry augmentation s -> -s in the ranker")
+    bike.add_argument("--constraints", choices=("all", "consecutive", "sampled"))
+    bike.add_argument("--rank-pairs", dest="n_pairs", type=_positive_int)
+    bike.add_argument("--gamma", type=_finite_float)
+    bike.add_argument("--C", type=_finite_float)
+    bike.add_argument("--depth", type=_positive_int, help="look-ahead depth")
+    bike.add_argument("--hold", type=_positive_int, help="steps each look-ahead action is held")
+    bike.add_argument("--actions", choices=("5", "9"))
+    bike.add_argument("--steps", type=_positive_int, help="balance target in control steps")
+    bike.add_argument("--jobs", type=int, default=-1, help="parallel runs (-1: all cores)")
     return parser
+
+
+def _bicycle(args) -> int:
+    from diva.balance import BicycleConfig, default_variant, run_many
+
+    base = BicycleConfig() if args.recipe == "paper" else default_variant()
+    changes = {name: getattr(args, name) for name in _BICYCLE_OPTIONS
+               if getattr(args, name) is not None}
+    config = dataclasses.replace(base, model=args.model, **changes)
+    config.validate()
+    print(f"diva: bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} "
+          "steps ...", file=sys.stderr)
+    result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
+                      progress=not args.json)
+    result["config"]["recipe"] = args.recipe
+    if args.json:
+        json.dump(result, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    for episode in result["episodes"]:
+        outcome = "balanced" if episode["success"] else "fell"
+        print(f"  run seed {episode['seed']:>3}: {episode['steps']:>6} steps, {outcome}")
+    s = result["summary"]
+    print(f"balanced {s['balanced']} of {s['runs']} runs ({config.steps} steps), median "
+          f"steps {s['median_steps']:g}, label truthfulness {s['label_truthfulness']:.2f}, "
+          f"wall {s['wall_s']:.1f} s")
+    return 0
 
 
 def _hill_car_config(args) -> HillCarConfig:
@@ -124,6 +184,8 @@ def main(argv=None) -> int:
             return _run_hill_car(HillCarConfig(friction=0.01, seed=args.seed), args)
         if args.command == "hill-car":
             return _run_hill_car(_hill_car_config(args), args)
+        if args.command == "bicycle":
+            return _bicycle(args)
     except (ValueError, TypeError) as error:
         print(f"diva: error: {error}", file=sys.stderr)
         return 2

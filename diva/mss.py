@@ -8,6 +8,8 @@ The paper's two recipes are `behaviour` + `start` choices:
 Each sequence is an ``(length, d)`` array of state vectors, earlier = better.
 """
 
+from collections.abc import Callable
+
 import numpy as np
 
 from diva.actions import action_table
@@ -31,7 +33,9 @@ def _set_start(env, start, rng: np.random.Generator) -> None:
         raise ValueError(
             f"start={start!r} needs a task with set_state(physics, state); "
             f"{type(task).__name__} has none, use start='reset'")
-    if isinstance(start, str):
+    if callable(start):
+        state = start(rng)
+    elif isinstance(start, str):
         if start == "target":
             state = task.target_state
         elif start == "random":
@@ -50,13 +54,17 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
                      stride: int = 1, stop_on_termination: bool = False) -> list[np.ndarray]:
     """Generates `n` Murphy State Sequences on `env`'s physics.
 
+    The actions go through the task's `before_step` (so task noise, e.g. the bicycle's
+    noise on the rider's displacement, applies as in real episodes).
+
     Args:
       env: a dm_control `Environment` with a discrete action table (`diva.action_table`).
       n: number of sequences.
       length: states per sequence (>= 2), the start state included.
       behaviour: an action name or index held constant, or ``"random"`` (uniform).
       start: ``"target"`` (the task's `target_state`), ``"random"`` (the task's
-        `random_state(rng)`), ``"reset"`` (the environment's own reset) or a state vector.
+        `random_state(rng)`), ``"reset"`` (the environment's own reset), a state vector,
+        or a callable ``rng -> state vector``.
       seed: seed or `numpy.random.Generator` for random starts and actions.
       stride: control steps between recorded states.
       stop_on_termination: end a sequence early when the task terminates (e.g. a fall);
@@ -66,42 +74,63 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
       A list of ``(length, d)`` arrays of state vectors, earlier = better. The
       environment's physics is restored to its state before the call.
     """
-    n = _check_positive_int("n", n, 1)
-    length = _check_positive_int("length", length, 2)
-    stride = _check_positive_int("stride", stride, 1)
     names, _ = action_table(env)
-    if isinstance(behaviour, str) and behaviour != "random":
+    action = behaviour_index(behaviour, names)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    sim = MuJoCoSimulator.from_env(env, through_task=True)
+    saved = sim.new_buffer()
+    sim.save(saved)
+    terminated = None
+    if stop_on_termination:
+        def terminated():
+            return env.task.get_termination(env.physics) is not None
+    try:
+        return simulate_sequences(sim, lambda rng: _set_start(env, start, rng), n, length,
+                                  action, rng, stride=stride, terminated=terminated)
+    finally:
+        sim.restore(saved)
+
+
+def behaviour_index(behaviour, names) -> int | None:
+    """The constant action's index, or None for uniformly random actions."""
+    if isinstance(behaviour, str):
+        if behaviour == "random":
+            return None
         if behaviour not in names:
             raise ValueError(
                 f"behaviour must be 'random' or an action of {list(names)}, got {behaviour!r}")
-        behaviour = names.index(behaviour)
-    elif not isinstance(behaviour, str):
-        if not 0 <= int(behaviour) < len(names):
-            raise ValueError(f"behaviour index must be in [0, {len(names)}), got {behaviour!r}")
-        behaviour = int(behaviour)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        return names.index(behaviour)
+    if isinstance(behaviour, bool) or not isinstance(behaviour, int | np.integer) \
+            or not 0 <= behaviour < len(names):
+        raise ValueError(f"behaviour index must be in [0, {len(names)}), got {behaviour!r}")
+    return int(behaviour)
 
-    sim = MuJoCoSimulator.from_env(env)
-    saved = sim.new_buffer()
-    sim.save(saved)
+
+def simulate_sequences(sim, reset: Callable, n: int, length: int, action: int | None,
+                       rng: np.random.Generator, stride: int = 1,
+                       terminated: Callable | None = None,
+                       step: Callable | None = None) -> list[np.ndarray]:
+    """The MSS loop on any simulator: ``reset(rng)`` puts `sim` at a start, then `action`
+    (or uniformly random actions if None) is applied with ``step(action)`` (default
+    ``sim.step``), recording every `stride`-th state until `length` states or
+    ``terminated()``."""
+    n = _check_positive_int("n", n, 1)
+    length = _check_positive_int("length", length, 2)
+    stride = _check_positive_int("stride", stride, 1)
+    step = sim.step if step is None else step
     sequences = []
-    try:
-        for _ in range(n):
-            _set_start(env, start, rng)
-            states = [sim.state_vector()]
-            ended = False
-            for _ in range(length - 1):
-                for _ in range(stride):
-                    action = int(rng.integers(len(names))) if behaviour == "random" else behaviour
-                    sim.step(action)
-                    ended = stop_on_termination and (
-                        env.task.get_termination(env.physics) is not None)
-                    if ended:
-                        break
-                states.append(sim.state_vector())
+    for _ in range(n):
+        reset(rng)
+        states = [sim.state_vector()]
+        ended = False
+        for _ in range(length - 1):
+            for _ in range(stride):
+                step(int(rng.integers(sim.n_actions)) if action is None else action)
+                ended = terminated is not None and terminated()
                 if ended:
                     break
-            sequences.append(np.array(states))
-    finally:
-        sim.restore(saved)
+            states.append(sim.state_vector())
+            if ended:
+                break
+        sequences.append(np.array(states))
     return sequences

@@ -102,6 +102,10 @@ class RankSVM(BaseEstimator):
       scale: ``"minmax"`` maps each state coordinate to [0, 1] over the training states;
         ``None`` uses raw states.
       random_state: seed for the pair sampling.
+      symmetry: None, or signs ``(d,)`` of a reflection ``g`` under which the value is
+        invariant, ``V(g s) = V(s)`` (the bicycle declares ``s -> -s``). Every state and
+        every constraint is then also fed mirrored, so the exact solution satisfies
+        ``U(g s) = U(s)``; the constraint count doubles.
 
     Attributes:
       support_vectors_: ``(m, d)`` distinct support states (scaled).
@@ -111,13 +115,15 @@ class RankSVM(BaseEstimator):
     """
 
     def __init__(self, gamma: float = 5.0, C: float = 10.0, constraints: str = "sampled",
-                 n_pairs: int = 2000, scale: str | None = "minmax", random_state=0):
+                 n_pairs: int = 2000, scale: str | None = "minmax", random_state=0,
+                 symmetry=None):
         self.gamma = gamma
         self.C = C
         self.constraints = constraints
         self.n_pairs = n_pairs
         self.scale = scale
         self.random_state = random_state
+        self.symmetry = symmetry
 
     # -- fitting -------------------------------------------------------------------------
     def fit(self, sequences, y=None) -> RankSVM:
@@ -163,6 +169,15 @@ class RankSVM(BaseEstimator):
             raise ValueError(f"scale must be 'minmax' or None, got {self.scale!r}")
 
     def _fit_indexed(self, states: np.ndarray, better: np.ndarray, worse: np.ndarray):
+        n = len(states)
+        if self.symmetry is not None:
+            signs = np.asarray(self.symmetry, dtype=float)
+            if signs.shape != (states.shape[1],) or not np.all(np.abs(signs) == 1.0):
+                raise ValueError(
+                    f"symmetry must be {states.shape[1]} signs (+1/-1), got {self.symmetry!r}")
+            states = np.concatenate([states, states * signs])
+            better = np.concatenate([better, better + n])
+            worse = np.concatenate([worse, worse + n])
         p = len(better)
         if p > _MAX_EXACT_PAIRS:
             raise ValueError(
@@ -199,6 +214,8 @@ class RankSVM(BaseEstimator):
         weights = np.zeros(len(z))
         np.add.at(weights, b[pair_index], sign * coef)
         np.add.at(weights, w[pair_index], -sign * coef)
+        if self.symmetry is not None:
+            weights = self._symmetrize(weights, used, n)
         keep = weights != 0.0
         self.support_vectors_ = z[keep]
         self.dual_coef_ = weights[keep]
@@ -206,6 +223,19 @@ class RankSVM(BaseEstimator):
         self.n_features_in_ = states.shape[1]
         self._prepare()
         return self
+
+    @staticmethod
+    def _symmetrize(weights: np.ndarray, used: np.ndarray, n: int) -> np.ndarray:
+        """Averages each support state's weight with its mirror image's. The exact optimum
+        of the mirrored problem is symmetric (it is unique, and so is its mirror image);
+        libsvm's stopping tolerance leaves a ~1e-5 asymmetry, which this removes."""
+        full = np.zeros(2 * n)
+        full[used] = weights
+        mirror = np.concatenate([np.arange(n, 2 * n), np.arange(n)])
+        full = 0.5 * (full + full[mirror])
+        # A state whose mirror is not among the used states cannot occur: every constraint
+        # was mirrored. Keep the compressed order.
+        return full[used]
 
     # -- the utility ---------------------------------------------------------------------
     def decision_function(self, states) -> np.ndarray:
@@ -244,7 +274,10 @@ class RankSVM(BaseEstimator):
         """Writes the fitted utility to an ``.npz`` file (parameters as JSON inside)."""
         if not hasattr(self, "dual_coef_"):
             raise NotFittedError("cannot save an unfitted RankSVM")
-        np.savez(path, params=np.array(json.dumps(self.get_params())),
+        params = self.get_params()
+        if params["symmetry"] is not None:
+            params["symmetry"] = [float(v) for v in params["symmetry"]]
+        np.savez(path, params=np.array(json.dumps(params)),
                  support_vectors=self.support_vectors_, dual_coef=self.dual_coef_,
                  scale_offset=self.scale_offset_, scale_factor=self.scale_factor_,
                  n_constraints=self.n_constraints_)

@@ -36,9 +36,16 @@ class Simulator(Protocol):
         """Makes the state saved in `buffer` current again."""
 
     def step(self, action: int, repeat: int = 1) -> None:
+        if self.through_task:
+            for _ in range(repeat):  # the task acts once per control step (e.g. new noise)
+                self.task.before_step(self.controls[action], self.physics)
+                self._advance(self.n_sub_steps)
+        else:
+            self._data.ctrl[:] = self.controls[action]
+            self._advance(self.n_sub_steps * repeat)
+
+    def _advance(self, n: int) -> None:
         data = self._data
-        data.ctrl[:] = self.controls[action]
-        n = self.n_sub_steps * repeat
         time = data.time
         mujoco.mj_step(self._model, data, n)
         # On an unstable state MuJoCo warns, resets the data (time -> 0) and carries on.
@@ -77,9 +84,13 @@ class MuJoCoSimulator:
       task: the dm_control task; its ``state_vector(physics)`` is used where it has one
         (it must then read only qpos/qvel/act), else its flattened observation after
         `mj_forward`; with no task, the state vector is (qpos, qvel).
+      through_task: apply actions through ``task.before_step`` (the environment's own
+        path, e.g. with its action noise) instead of setting the controls directly (the
+        nominal model a planner uses).
     """
 
-    def __init__(self, physics, controls: np.ndarray, n_sub_steps: int, task=None):
+    def __init__(self, physics, controls: np.ndarray, n_sub_steps: int, task=None,
+                 through_task: bool = False):
         controls = np.asarray(controls, dtype=float)
         if controls.ndim != 2 or controls.shape[1] != physics.model.nu:
             raise ValueError(
@@ -91,6 +102,9 @@ class MuJoCoSimulator:
         self.n_actions = len(controls)
         self.n_sub_steps = int(n_sub_steps)
         self.task = task
+        if through_task and task is None:
+            raise ValueError("through_task=True needs the task")
+        self.through_task = bool(through_task)
         self._model = physics.model.ptr
         self._data = physics.data.ptr
         self._state_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
@@ -102,12 +116,12 @@ class MuJoCoSimulator:
         self._warnings = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
 
     @classmethod
-    def from_env(cls, env) -> "MuJoCoSimulator":
+    def from_env(cls, env, through_task: bool = False) -> "MuJoCoSimulator":
         """The simulator of a dm_control `Environment`, with its discrete action table."""
         _, controls = action_table(env)
         physics = env.physics
         n_sub_steps = round(env.control_timestep() / physics.model.opt.timestep)
-        return cls(physics, controls, n_sub_steps, task=env.task)
+        return cls(physics, controls, n_sub_steps, task=env.task, through_task=through_task)
 
     def new_buffer(self) -> np.ndarray:
         return np.empty(self._state_size)

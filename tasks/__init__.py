@@ -1,8 +1,8 @@
 """dm_control domains of diva-rl and their registry, mirroring `dm_control.suite.load`."""
 
-from diva.tasks import hill_car
+from diva.tasks import bicycle, hill_car
 
-_DOMAINS = {"hill_car": hill_car}
+_DOMAINS = {"hill_car": hill_car, "bicycle": bicycle}
 
 ALL_TASKS = tuple(
     (domain_name, task_name)

@@ -2,10 +2,10 @@ import math
 
 import numpy as np
 import pytest
-from diva.tasks import hill_car
 
 import diva
 from diva import tasks
+from diva.tasks import hill_car
 
 
 def test_registry_lists_the_hill_car():

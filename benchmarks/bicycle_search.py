@@ -1,0 +1,74 @@
+"""The documented search for a bicycle DIVA variant that balances (docs/bicycle_search.md).
+
+    python benchmarks/bicycle_search.py --stage N [--runs R] [--steps S] >> docs/bicycle_search.md
+
+Each stage is a list of settings changed from the paper's recipe (`BicycleConfig()`); every
+setting is run `--runs` times (seeds 0..R-1, each run learns its own utility) for at most
+`--steps` control steps. Prints one markdown table per stage ("wall s": the row's wall time
+over all cores).
+"""
+
+import argparse
+import dataclasses
+import sys
+import time
+
+from diva.balance import BicycleConfig, run_many
+
+FALL = {"until": "fall", "length": 1000, "stride": 10}  # runs to the fall, every 10th state
+
+STAGES = {
+    # 1: the paper's data with each prior alone and together, both models.
+    1: [dict(model=m, **change) for m in ("randlov", "mujoco") for change in (
+        {}, {"mirror": True}, {"gamma": 40.0}, {"mirror": True, "gamma": 40.0},
+        FALL, {**FALL, "mirror": True}, {**FALL, "mss": 5, "mirror": True})],
+    # 2: MuJoCo, sequences to the fall (random or `nothing`), longer look-ahead horizons.
+    2: [dict(model="mujoco", **FALL, mirror=True, behaviour=behaviour, depth=depth,
+             hold=hold, gamma=gamma)
+        for behaviour in ("random", "nothing") for depth, hold in ((2, 1), (1, 5), (2, 3))
+        for gamma in (3.0, 10.0)],
+    # 3: MuJoCo, depth 1 with each action held 5 steps (where a hand-made tilt utility
+    # balances): more and denser falls, kernel width and cost.
+    3: [dict(model="mujoco", until="fall", length=1000, mirror=True, depth=1, hold=5,
+             mss=mss, stride=stride, gamma=gamma, C=c)
+        for mss in (20, 60) for stride in (5, 10) for gamma in (3.0, 30.0) for c in (1.0, 100.0)],
+}
+
+
+def describe(config: BicycleConfig) -> str:
+    base = BicycleConfig(model=config.model)
+    changes = {k: v for k, v in dataclasses.asdict(config).items()
+               if k not in ("model", "steps") and v != getattr(base, k)}
+    return ", ".join(f"{k}={v}" for k, v in changes.items()) or "paper's recipe"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stage", type=int, choices=sorted(STAGES), required=True)
+    parser.add_argument("--runs", type=int, default=8)
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--jobs", type=int, default=-1)
+    args = parser.parse_args()
+    out = sys.stdout.write
+    out(f"\n## Stage {args.stage}: {args.runs} runs each, up to {args.steps} steps\n\n"
+        f"`python benchmarks/bicycle_search.py --stage {args.stage} --runs {args.runs} "
+        f"--steps {args.steps}`\n\n"
+        "| model | setting | balanced | median steps | label truthfulness | MSS states | "
+        "wall s |\n|---|---|---|---|---|---|---|\n")
+    for changes in STAGES[args.stage]:
+        config = BicycleConfig(**{**changes, "steps": args.steps})
+        start = time.perf_counter()
+        result = run_many(config, args.runs, seed=0, n_jobs=args.jobs)
+        wall = time.perf_counter() - start
+        s = result["summary"]
+        states = result["episodes"][0]["mss_states"]
+        out(f"| {config.model} | {describe(config)} | {s['balanced']}/{args.runs} | "
+            f"{s['median_steps']:g} | {s['label_truthfulness']:.2f} | {states} | "
+            f"{wall:.0f} |\n")
+        sys.stdout.flush()
+        print(f"{config.model} {describe(config)}: {s['balanced']}/{args.runs} "
+              f"({wall:.0f} s)", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
