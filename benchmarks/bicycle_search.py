@@ -15,7 +15,10 @@ import time
 
 from diva.balance import BicycleConfig, run_many
 
-FALL = {"until": "fall", "length": 1000, "stride": 10}  # runs to the fall, every 10th state
+# Runs to the fall, every 10th state; at most 2,500 sampled pairs (5,000 with the mirror)
+# keep the exact ranker's memory bounded.
+FALL = {"until": "fall", "length": 1000, "stride": 10, "constraints": "sampled",
+        "n_pairs": 2500}
 
 STAGES = {
     # 1: the paper's data with each prior alone and together, both models.
@@ -30,8 +33,14 @@ STAGES = {
     # 3: MuJoCo, depth 1 with each action held 5 steps (where a hand-made tilt utility
     # balances): more and denser falls, kernel width and cost.
     3: [dict(model="mujoco", until="fall", length=1000, mirror=True, depth=1, hold=5,
-             mss=mss, stride=stride, gamma=gamma, C=c)
+             constraints="sampled", n_pairs=2500, mss=mss, stride=stride, gamma=gamma, C=c)
         for mss in (20, 60) for stride in (5, 10) for gamma in (3.0, 30.0) for c in (1.0, 100.0)],
+    # 4: MuJoCo, falls from near upright under `nothing` (the bicycle's own fall, no random
+    # torque shaking the handlebar), denser states.
+    4: [dict(model="mujoco", until="fall", length=1000, stride=5, mss=40, mirror=True,
+             behaviour="nothing", start_angle=0.02, start_rate=0.1, constraints="sampled",
+             n_pairs=2500, depth=depth, hold=hold, gamma=gamma, C=100.0)
+        for depth, hold in ((1, 5), (2, 3)) for gamma in (3.0, 10.0, 30.0)],
 }
 
 

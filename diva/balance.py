@@ -18,8 +18,10 @@ from tqdm.auto import tqdm
 from diva import tasks
 from diva.evaluation import evaluate
 from diva.lookahead import GreedyPolicy, LookAhead
-from diva.mss import behaviour_index, murphy_sequences, simulate_sequences
+from diva.mss import behaviour_index, murphy_sequences, set_start, simulate_sequences
+from diva.qutility import QPolicy, Qutility, trajectory_transitions
 from diva.ranking import RankSVM
+from diva.simulator import MuJoCoSimulator
 from diva.tasks.randlov import RandlovBicycle
 
 MODELS = ("mujoco", "randlov")
@@ -46,14 +48,26 @@ class BicycleConfig:
     hold: int = 1  # control steps each look-ahead action is held
     actions: str = "5"  # "5" (paper) or "9" (Randløv)
     steps: int = 30000  # balance target (control steps of 0.01 s)
+    # Model-free DIVA (method="diva-mf"): a Qutility on (s, a, s', a', s'') transitions.
+    method: str = "diva"  # "diva" (look-ahead) or "diva-mf" (Qutility, no simulator)
+    transitions: int = 5000  # consecutive transitions along random-control falls
+    pairs: int = 5000  # the paper's 5,000 κ-close pairs
+    kappa: float = 0.01  # the paper's 1 % of the diameter
+    q_gamma: float = 10.0
+    q_C: float = 1.0
 
     def validate(self) -> None:
         """Raises ValueError naming the first bad field."""
         if self.model not in MODELS:
             raise ValueError(f"model must be one of {MODELS}, got {self.model!r}")
+        if self.method not in ("diva", "diva-mf"):
+            raise ValueError(f"method must be 'diva' or 'diva-mf', got {self.method!r}")
+        if not (isinstance(self.kappa, int | float) and 0.0 < self.kappa <= 1.0):
+            raise ValueError(f"kappa must be in (0, 1], got {self.kappa!r}")
         if self.until not in ("length", "fall"):
             raise ValueError(f"until must be 'length' or 'fall', got {self.until!r}")
-        for name in ("mss", "length", "stride", "n_pairs", "depth", "hold", "steps"):
+        for name in ("mss", "length", "stride", "n_pairs", "depth", "hold", "steps",
+                     "transitions", "pairs"):
             value = getattr(self, name)
             minimum = 2 if name == "length" else 1
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
@@ -65,9 +79,14 @@ class BicycleConfig:
 
 
 def default_variant(**changes) -> BicycleConfig:
-    """The lightest-prior variant found to balance (docs/bicycle.md): the paper's data and
-    look-ahead plus left-right mirroring in the ranker."""
-    return dataclasses.replace(BicycleConfig(mirror=True), **changes)
+    """The lightest-prior variant found to balance Randløv's bicycle (docs/bicycle.md): the
+    paper's 20 MSS from random states under random control, but each run until the fall
+    and recorded every 10th step (labels ~90 % truthful instead of ~55 %), plus left-right
+    mirroring in the ranker; the paper's look-ahead, gamma and C. Sequences of up to 1,000
+    states make up to a few thousand pairs, so 2,500 are sampled (5,000 with the mirror)."""
+    variant = BicycleConfig(until="fall", length=1000, stride=10, mirror=True,
+                            constraints="sampled", n_pairs=2500)
+    return dataclasses.replace(variant, **changes)
 
 
 def _start_sampler(config: BicycleConfig):
@@ -104,16 +123,48 @@ def _sequences(config: BicycleConfig, rng: np.random.Generator, env=None):
                               stride=config.stride, terminated=terminated, step=bike.act)
 
 
-def _balance_randlov(config: BicycleConfig, ranker, seed: int) -> int:
+def _balance_randlov(config: BicycleConfig, ranker, seed: int, qutility=None) -> int:
     real = RandlovBicycle(config.actions, seed=seed)
     planner = RandlovBicycle(config.actions, noise=0.0)
     lookahead = LookAhead(planner, ranker, depth=config.depth, hold=config.hold)
     for step in range(config.steps):
-        planner.state[:] = real.state
-        real.act(lookahead.best_action())
+        if qutility is not None:  # model-free: no simulator at decision time
+            action = int(qutility.best_actions(real.state[None, :])[0])
+        else:
+            planner.state[:] = real.state
+            action = lookahead.best_action()
+        real.act(action)
         if real.fallen():
             return step + 1
     return config.steps
+
+
+def _qutility(config: BicycleConfig, ranker, rng: np.random.Generator, env=None):
+    """Late-variant transitions along random-control falls from the MSS start region, and
+    the Qutility ranked by the gain of `ranker`."""
+    start = _start_sampler(config)
+    if config.model == "mujoco":
+        sim = MuJoCoSimulator.from_env(env, through_task=True)
+        saved = sim.new_buffer()
+        sim.save(saved)
+        try:
+            transitions = trajectory_transitions(
+                sim, lambda rng: set_start(env, start, rng), config.transitions, late=True,
+                terminated=lambda: env.task.fallen(env.physics), seed=rng)
+        finally:
+            sim.restore(saved)
+    else:
+        bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
+
+        def reset(rng):
+            bike.state[:] = start(rng)
+
+        transitions = trajectory_transitions(bike, reset, config.transitions, late=True,
+                                             step=bike.act, terminated=bike.fallen, seed=rng)
+    qutility = Qutility(n_actions=len(RandlovBicycle(config.actions).controls),
+                        n_pairs=config.pairs, kappa=config.kappa, gamma=config.q_gamma,
+                        C=config.q_C, random_state=int(rng.integers(2**31)))
+    return qutility.fit(transitions, ranker)
 
 
 def run_once(config: BicycleConfig, seed: int) -> dict:
@@ -132,17 +183,20 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
     ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
                      n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
     ranker.fit(sequences)
+    qutility = _qutility(config, ranker, rng, env) if config.method == "diva-mf" else None
     t1 = time.perf_counter()
     if config.model == "mujoco":
-        policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
+        policy = (GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
+                  if qutility is None else QPolicy(env, qutility))
         (episode,) = evaluate(env, policy, episodes=1, seed=seed)
         steps = min(episode["steps"], config.steps)
         success = episode["success"] and steps >= config.steps
     else:
-        steps = _balance_randlov(config, ranker, seed)
+        steps = _balance_randlov(config, ranker, seed, qutility)
         success = steps >= config.steps
     t2 = time.perf_counter()
-    return {"seed": int(seed), "steps": int(steps), "success": bool(success),
+    extra = {} if qutility is None else {"pair_sampling": qutility.pair_stats_}
+    return {"seed": int(seed), "steps": int(steps), "success": bool(success), **extra,
             "mss_states": int(sum(len(s) for s in sequences)),
             "label_truthfulness": label_truthfulness(sequences),
             "support_vectors": len(ranker.dual_coef_),

@@ -11,7 +11,8 @@ import time
 from diva.experiments import HillCarConfig, run_hill_car
 
 _BICYCLE_OPTIONS = ("mss", "length", "stride", "until", "start_angle", "start_rate", "mirror",
-                    "constraints", "n_pairs", "gamma", "C", "depth", "hold", "actions", "steps")
+                    "constraints", "n_pairs", "gamma", "C", "depth", "hold", "actions", "steps",
+                    "method", "pairs", "kappa")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -65,6 +66,24 @@ def _add_hill_car_options(parser: argparse.ArgumentParser, defaults: HillCarConf
                              f"(default {defaults.gamma})")
     parser.add_argument("--C", type=_finite_float, default=defaults.C,
                         help=f"cost of a violated ranking constraint (default {defaults.C})")
+    _add_model_free_options(parser, defaults.pairs, defaults.kappa)
+
+
+def _add_model_free_options(parser: argparse.ArgumentParser, pairs: int, kappa: float) -> None:
+    parser.add_argument("--method", choices=("diva", "diva-mf"), default="diva",
+                        help="diva: model-based look-ahead; diva-mf: model-free Qutility")
+    parser.add_argument("--pairs", type=_positive_int, default=pairs,
+                        help=f"diva-mf: kappa-close transition pairs (default {pairs})")
+    parser.add_argument("--kappa", type=_kappa, default=kappa,
+                        help=f"diva-mf: closeness, fraction of the state diameter, in (0, 1] "
+                             f"(default {kappa})")
+
+
+def _kappa(text: str) -> float:
+    value = _finite_float(text)
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -108,6 +127,12 @@ def build_parser() -> argparse.ArgumentParser:
     bike.add_argument("--actions", choices=("5", "9"))
     bike.add_argument("--steps", type=_positive_int, help="balance target in control steps")
     bike.add_argument("--jobs", type=int, default=-1, help="parallel runs (-1: all cores)")
+    bike.add_argument("--method", choices=("diva", "diva-mf"),
+                      help="diva: look-ahead; diva-mf: Qutility (no simulator)")
+    bike.add_argument("--pairs", type=_positive_int,
+                      help="diva-mf: kappa-close transition pairs (default 5000)")
+    bike.add_argument("--kappa", type=_kappa,
+                      help="diva-mf: closeness, fraction of the diameter (default 0.01)")
     return parser
 
 
@@ -141,12 +166,14 @@ def _bicycle(args) -> int:
 def _hill_car_config(args) -> HillCarConfig:
     return HillCarConfig(friction=args.friction, episodes=args.episodes,
                          mss_length=args.mss_length, constraints=args.constraints,
-                         n_pairs=args.rank_pairs, gamma=args.gamma, C=args.C, seed=args.seed)
+                         n_pairs=args.rank_pairs, gamma=args.gamma, C=args.C, seed=args.seed,
+                         method=args.method, pairs=args.pairs, kappa=args.kappa)
 
 
 def _print_human(result: dict, wall: float) -> None:
     config, summary = result["config"], result["summary"]
-    print(f"DIVA (model-based) on {config['task']}, friction {config['friction']}: "
+    kind = "model-based" if config["method"] == "diva" else "model-free"
+    print(f"DIVA ({kind}) on {config['task']}, friction {config['friction']}: "
           f"one {config['mss_length']}-state MSS from the goal ({config['behaviour']} action), "
           f"RankSVM gamma={config['gamma']} C={config['C']} on "
           f"{result['utility']['constraints']} constraints "

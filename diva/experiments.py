@@ -1,7 +1,8 @@
 """The paper's experiments as configurations plus one function each.
 
-`run_hill_car` is the whole model-based hill-car pipeline: one MSS from the goal with the
-neutral action -> RankSVM -> greedy depth-1 policy -> evaluation from seeded starts.
+`run_hill_car` is the whole hill-car pipeline: one MSS from the goal with the neutral
+action -> RankSVM -> greedy depth-1 look-ahead (model-based) or a Qutility from random
+transitions (model-free, ``method="diva-mf"``) -> evaluation from seeded starts.
 Results are plain JSON-ready dicts: ``{"config", "episodes", "summary", "timings"}``.
 """
 
@@ -13,7 +14,10 @@ from diva import tasks
 from diva.evaluation import evaluate, summarize
 from diva.lookahead import GreedyPolicy
 from diva.mss import murphy_sequences
+from diva.qutility import QPolicy, Qutility, sample_transitions
 from diva.ranking import RankSVM
+
+METHODS = ("diva", "diva-mf")
 
 
 @dataclasses.dataclass
@@ -32,12 +36,23 @@ class HillCarConfig:
     depth: int = 1
     episodes: int = 20
     seed: int = 0
+    # Model-free DIVA (method="diva-mf"): a Qutility from random transitions.
+    method: str = "diva"  # "diva" (model-based look-ahead) or "diva-mf" (Qutility)
+    transitions: int = 1000  # (s, a, s') from uniform random states, random actions
+    pairs: int = 500  # κ-close transition pairs ranked by utility gain (the paper's 500)
+    kappa: float = 0.1  # closeness as a fraction of the state-set diameter (the paper's)
+    q_gamma: float = 5.0
+    q_C: float = 10.0
 
     def validate(self) -> None:
         """Raises ValueError naming the first bad field."""
         if not isinstance(self.friction, int | float) or math.isnan(self.friction):
             raise ValueError(f"friction must be a number, got {self.friction!r}")
-        for name in ("mss_length", "n_pairs", "depth", "episodes"):
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if not (isinstance(self.kappa, int | float) and 0.0 < self.kappa <= 1.0):
+            raise ValueError(f"kappa must be in (0, 1], got {self.kappa!r}")
+        for name in ("mss_length", "n_pairs", "depth", "episodes", "transitions", "pairs"):
             value = getattr(self, name)
             minimum = 2 if name == "mss_length" else 1
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
@@ -72,22 +87,32 @@ def run_hill_car(config: HillCarConfig, progress: bool = False,
     t0 = time.perf_counter()
     ranker, sequences = learn_hill_car_utility(env, config)
     t1 = time.perf_counter()
-    policy = GreedyPolicy(env, ranker, depth=config.depth)
+    extra = {}
+    if config.method == "diva":
+        policy = GreedyPolicy(env, ranker, depth=config.depth)
+    else:
+        transitions = sample_transitions(env, config.transitions, seed=config.seed)
+        qutility = Qutility(n_actions=len(env.task.actions), n_pairs=config.pairs,
+                            kappa=config.kappa, gamma=config.q_gamma, C=config.q_C,
+                            random_state=config.seed).fit(transitions, ranker)
+        policy = QPolicy(env, qutility)
+        extra = {"pair_sampling": qutility.pair_stats_}
+    t_policy = time.perf_counter()
     episodes = evaluate(env, policy, episodes=config.episodes, seed=config.seed,
                         record=record, progress=progress)
     t2 = time.perf_counter()
     result = {
-        "config": {"task": "hill_car/reach_top", "method": "diva",
-                   **dataclasses.asdict(config)},
+        "config": {"task": "hill_car/reach_top", **dataclasses.asdict(config)},
         "episodes": [{k: e[k] for k in ("seed", "steps", "success", "return")}
                      for e in episodes],
         "summary": summarize(episodes),
-        "timings": {"learn_s": t1 - t0, "evaluate_s": t2 - t1,
-                    "decisions": policy.lookahead.calls},
+        "timings": {"utility_s": t1 - t0, "learn_s": t_policy - t0,
+                    "evaluate_s": t2 - t_policy},
         "utility": {"support_vectors": len(ranker.dual_coef_),
                     "constraints": ranker.n_constraints_},
+        **extra,
     }
     if record:
         result["_artifacts"] = {"env": env, "ranker": ranker, "sequences": sequences,
-                                "episodes": episodes}
+                                "episodes": episodes, "policy": policy}
     return result

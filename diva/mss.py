@@ -22,7 +22,8 @@ def _check_positive_int(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def _set_start(env, start, rng: np.random.Generator) -> None:
+def set_start(env, start, rng: np.random.Generator) -> None:
+    """Puts `env`'s physics at `start` (see `murphy_sequences`), drawing from `rng`."""
     task, physics = env.task, env.physics
     if isinstance(start, str) and start == "reset":
         # The environment's own start distribution, seeded from `rng`.
@@ -85,7 +86,7 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
         def terminated():
             return env.task.get_termination(env.physics) is not None
     try:
-        return simulate_sequences(sim, lambda rng: _set_start(env, start, rng), n, length,
+        return simulate_sequences(sim, lambda rng: set_start(env, start, rng), n, length,
                                   action, rng, stride=stride, terminated=terminated)
     finally:
         sim.restore(saved)

@@ -25,7 +25,10 @@ from sklearn.exceptions import NotFittedError
 from sklearn.svm import SVC
 
 _CONSTRAINTS = ("sampled", "consecutive", "all")
-_MAX_EXACT_PAIRS = 20_000  # the pair kernel is (2p)^2 doubles: 20k pairs = 12.8 GB
+# The libsvm problem holds every constraint twice (see above): a (2p)^2 float64 Gram
+# matrix, built with two temporaries of that size. 6,000 constraints (symmetry copies
+# included) = 1.2 GB each, about 3.5 GB at the peak.
+_MAX_EXACT_PAIRS = 6_000
 
 
 def _check_sequences(sequences) -> list[np.ndarray]:
@@ -182,7 +185,8 @@ class RankSVM(BaseEstimator):
         if p > _MAX_EXACT_PAIRS:
             raise ValueError(
                 f"{p} ranking constraints is too many for the exact kernel RankSVM "
-                f"(max {_MAX_EXACT_PAIRS}); use constraints='sampled' with fewer n_pairs")
+                f"(max {_MAX_EXACT_PAIRS}, symmetry copies included); use "
+                f"constraints='sampled' with fewer n_pairs")
         if self.scale == "minmax":
             lo, hi = states.min(axis=0), states.max(axis=0)
             span = np.where(hi > lo, hi - lo, 1.0)
@@ -257,6 +261,12 @@ class RankSVM(BaseEstimator):
 
     def _scaled(self, states: np.ndarray) -> np.ndarray:
         return (states - self.scale_offset_) * self.scale_factor_
+
+    def transform(self, states) -> np.ndarray:
+        """States in the ranker's scaled coordinates (where gamma and distances apply)."""
+        if not hasattr(self, "scale_factor_"):
+            raise NotFittedError("this RankSVM is not fitted yet")
+        return self._scaled(np.asarray(states, dtype=float))
 
     def _kernel(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         sq = (x * x).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (x @ z.T)

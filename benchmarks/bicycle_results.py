@@ -1,0 +1,63 @@
+"""The bicycle results: the paper's recipe and the default variant, on both models.
+
+    python benchmarks/bicycle_results.py [--runs 100] [--data-runs 20] > docs/bicycle_results.md
+
+Every run learns its own utility from fresh MSS (seed = run index) and balances from
+upright for up to 30,000 control steps. Each table row is the named `diva bicycle` command.
+Runs go over all cores; wall times are for this machine (printed in the header).
+"""
+
+import argparse
+import os
+import platform
+import sys
+
+from diva.balance import BicycleConfig, default_variant, run_many
+
+
+def row(config: BicycleConfig, runs: int, command: str) -> str:
+    result = run_many(config, runs, seed=0)
+    s = result["summary"]
+    print(f"{command}: {s['balanced']}/{runs} ({s['wall_s']:.0f} s)", file=sys.stderr)
+    return (f"| `{command}` | {s['balanced']}/{runs} | {s['median_steps']:g} | "
+            f"{s['label_truthfulness']:.2f} | {result['episodes'][0]['mss_states']} | "
+            f"{s['wall_s']:.0f} |\n")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=100)
+    parser.add_argument("--data-runs", type=int, default=20)
+    args = parser.parse_args()
+    out = sys.stdout.write
+    header = ("| command | balanced 30,000 steps | median steps | label truthfulness | "
+              "MSS states (run 0) | wall s |\n|---|---|---|---|---|---|\n")
+    out("# Bicycle: results\n\n")
+    out(f"Made by `python benchmarks/bicycle_results.py --runs {args.runs} --data-runs "
+        f"{args.data_runs} > docs/bicycle_results.md` on {platform.machine()} with "
+        f"{os.cpu_count()} cores. Label truthfulness: the fraction of within-MSS pairs "
+        "(earlier, later) in which |tilt| grew.\n\n")
+    out(f"## The paper's recipe and the default variant ({args.runs} runs each)\n\n" + header)
+    for model in ("randlov", "mujoco"):
+        out(row(BicycleConfig(model=model), args.runs,
+                f"diva bicycle --model {model} --recipe paper --runs {args.runs}"))
+        out(row(default_variant(model=model), args.runs,
+                f"diva bicycle --model {model} --runs {args.runs}"))
+
+    out(f"\n## Data needed by the default variant on Randløv's model ({args.data_runs} runs "
+        "each)\n\n" + header)
+    for mss in (1, 5, 20):
+        for stride in (5, 10):
+            config = default_variant(model="randlov", mss=mss, stride=stride)
+            out(row(config, args.data_runs,
+                    f"diva bicycle --model randlov --mss {mss} --stride {stride} "
+                    f"--runs {args.data_runs}"))
+    for length in (5, 10):  # fixed-length sequences (not to the fall), every 10th state
+        config = default_variant(model="randlov", until="length", length=length)
+        out(row(config, args.data_runs,
+                f"diva bicycle --model randlov --until length --length {length} "
+                f"--runs {args.data_runs}"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,310 @@
+"""Model-free DIVA: a state-action utility (Qutility) ranked from transitions and a utility.
+
+1. Transitions ``(s, a, s')`` from a behaviour — by default uniformly random actions from
+   uniformly random states (the natural reading of the paper) — or, where actions act
+   late, ``(s, a, s', a', s'')`` with a random second action ``a'``.
+2. Pairs of transitions drawn uniformly among those whose states are close,
+   ``||s1 - s2|| < kappa * diameter`` (after the utility's own state scaling; the diameter
+   is that of the sampled states).
+3. Each pair is ordered by the utility gain: ``(s1, a1) ≻ (s2, a2)`` when
+   ``U(s1') - U(s1) > U(s2') - U(s2)`` (late variant: ``U(s1'') - U(s1) > ...``).
+   The paper's mountain-car paragraph prints this gain with the opposite sign; its bicycle
+   paragraph and its intuition ("(s1, a1) ≻ (s2, a2) if U(s1') ≻ U(s2')") agree with the
+   sign used here, which is the one under which a better action earns the higher rank.
+4. A RankSVM on state-action inputs gives ``Q_U(s, a)``; the policy is
+   ``argmax_a Q_U(s, a)`` and needs no simulator at decision time.
+
+Encoding: the input of ``(s, a)`` is the state concatenated with the action's one-hot
+vector times `action_scale`, in one Gaussian kernel, so
+``k((s, a), (t, b)) = k_s(s, t) * exp(-gamma * 2 * action_scale^2 * [a != b])``: a small
+`action_scale` shares information between actions, a large one gives one utility per action.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.distance import pdist
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
+
+from diva.actions import action_table, state_vector
+from diva.lookahead import as_utility
+from diva.mss import set_start
+from diva.ranking import RankSVM
+from diva.simulator import MuJoCoSimulator
+
+
+@dataclasses.dataclass
+class Transitions:
+    """Sampled transitions: ``states`` (n, d), ``actions`` (n,), ``next_states`` (n, d);
+    late variant also ``second_actions`` (n,) and ``final_states`` (n, d)."""
+
+    states: np.ndarray
+    actions: np.ndarray
+    next_states: np.ndarray
+    second_actions: np.ndarray | None = None
+    final_states: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    @property
+    def outcomes(self) -> np.ndarray:
+        """The states whose utility gain ranks the pair: s'' if recorded, else s'."""
+        return self.next_states if self.final_states is None else self.final_states
+
+
+def _check_count(name: str, value, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def sample_transitions(env, n: int, start="random", late: bool = False,
+                       seed: int | np.random.Generator | None = 0) -> Transitions:
+    """`n` transitions of uniformly random actions from `start` states (``"random"``: the
+    task's `random_state`; or a callable ``rng -> state``) on `env`'s physics, through
+    the task (its action noise applies). The physics is restored afterwards."""
+    sim = MuJoCoSimulator.from_env(env, through_task=True)
+    saved = sim.new_buffer()
+    sim.save(saved)
+    try:
+        return transitions_from_simulator(sim, lambda rng: set_start(env, start, rng), n,
+                                          late=late, seed=seed)
+    finally:
+        sim.restore(saved)
+
+
+def transitions_from_simulator(sim, reset, n: int, late: bool = False, step=None,
+                               seed: int | np.random.Generator | None = 0) -> Transitions:
+    """`n` transitions on any `Simulator`: ``reset(rng)`` sets a start state, then uniformly
+    random actions are applied with ``step(action)`` (default ``sim.step``)."""
+    n = _check_count("n", n)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    step = sim.step if step is None else step
+    columns: dict[str, list] = {k: [] for k in ("s", "a", "s1", "a1", "s2")}
+    for _ in range(n):
+        reset(rng)
+        columns["s"].append(sim.state_vector())
+        action = int(rng.integers(sim.n_actions))
+        step(action)
+        columns["a"].append(action)
+        columns["s1"].append(sim.state_vector())
+        if late:
+            second = int(rng.integers(sim.n_actions))
+            step(second)
+            columns["a1"].append(second)
+            columns["s2"].append(sim.state_vector())
+    return Transitions(np.array(columns["s"]), np.array(columns["a"]), np.array(columns["s1"]),
+                       np.array(columns["a1"]) if late else None,
+                       np.array(columns["s2"]) if late else None)
+
+
+def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
+                           terminated=None, max_length: int = 10_000,
+                           seed: int | np.random.Generator | None = 0) -> Transitions:
+    """`n` consecutive transitions along runs of uniformly random actions: each run starts
+    at ``reset(rng)`` and goes on until ``terminated()`` (e.g. a fall) or `max_length`
+    steps; every step ``s_t -> s_t+1`` (late: ``-> s_t+2``, the next random action) is one
+    transition. Suits tasks whose random states would rarely be κ-close (the bicycle)."""
+    n = _check_count("n", n)
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    step = sim.step if step is None else step
+    states, actions = [], []
+    rows: list[tuple] = []
+    while len(rows) < n:
+        reset(rng)
+        states, actions = [sim.state_vector()], []
+        for _ in range(max_length):
+            action = int(rng.integers(sim.n_actions))
+            step(action)
+            actions.append(action)
+            states.append(sim.state_vector())
+            if terminated is not None and terminated():
+                break
+        horizon = 2 if late else 1
+        for t in range(len(actions) - horizon + 1):
+            rows.append((states[t], actions[t], states[t + 1],
+                         actions[t + 1] if late else None, states[t + 2] if late else None))
+    rows = rows[:n]
+    return Transitions(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
+                       np.array([r[2] for r in rows]),
+                       np.array([r[3] for r in rows]) if late else None,
+                       np.array([r[4] for r in rows]) if late else None)
+
+
+def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
+                rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+    """`n_pairs` index pairs ``(i, j)``, ``i < j``, drawn uniformly without replacement from
+    all pairs with ``||z_i - z_j|| < kappa * diameter`` (``z = scale(s)``; the diameter
+    of the z set).
+
+    All close pairs are found with a KD-tree and sampled uniformly, so the pairs carry no
+    bias toward any region beyond the density of the transitions themselves (rejection
+    sampling of uniform pairs gives the same distribution, but at kappa = 1 % in 4-D it
+    would reject ~10^6 draws per pair). Returns ``(i, j, stats)``; `stats` counts the
+    candidate pairs and the rejected (too far) ones.
+    """
+    n_pairs = _check_count("n_pairs", n_pairs)
+    if not (isinstance(kappa, int | float) and 0.0 < kappa <= 1.0):
+        raise ValueError(f"kappa must be a number in (0, 1], got {kappa!r}")
+    z = np.asarray(states, dtype=float) if scale is None else scale(np.asarray(states, float))
+    if len(z) < 2:
+        raise ValueError(f"need at least 2 transitions to pair, got {len(z)}")
+    rng = np.random.default_rng() if rng is None else rng
+    diameter = float(pdist(z).max()) if len(z) <= 6000 else _approx_diameter(z)
+    radius = kappa * diameter
+    close = cKDTree(z).query_pairs(radius, p=2.0, output_type="ndarray")
+    # query_pairs uses <=; the definition is strict.
+    close = close[np.linalg.norm(z[close[:, 0]] - z[close[:, 1]], axis=1) < radius]
+    candidates = len(z) * (len(z) - 1) // 2
+    if len(close) < n_pairs:
+        raise ValueError(
+            f"only {len(close)} transition pairs are within kappa={kappa} of the diameter "
+            f"(of {candidates}); need n_pairs={n_pairs}: raise kappa or sample more "
+            "transitions")
+    chosen = close[np.sort(rng.choice(len(close), size=n_pairs, replace=False))]
+    stats = {"transitions": len(z), "candidate_pairs": candidates, "close_pairs": len(close),
+             "rejected_pairs": candidates - len(close),
+             "acceptance_rate": len(close) / candidates, "diameter": diameter,
+             "radius": radius}
+    return chosen[:, 0], chosen[:, 1], stats
+
+
+def _approx_diameter(z: np.ndarray, rounds: int = 8) -> float:
+    """The diameter by repeated farthest-point sweeps (a lower bound, exact in practice for
+    compact point clouds); used above 6,000 points, where pdist would be too large."""
+    index, best = 0, 0.0
+    for _ in range(rounds):
+        distances = np.linalg.norm(z - z[index], axis=1)
+        far = int(distances.argmax())
+        if distances[far] <= best:
+            break
+        best, index = float(distances[far]), far
+    return best
+
+
+def order_by_gain(transitions: Transitions, utility, i: np.ndarray, j: np.ndarray):
+    """Orders each pair by utility gain: returns ``(better, worse)`` transition indices
+    with ``U(out_b) - U(s_b) > U(out_w) - U(s_w)``; ties are dropped."""
+    u = as_utility(utility)
+    gain = u(transitions.outcomes) - u(transitions.states)
+    first_better = gain[i] > gain[j]
+    tie = gain[i] == gain[j]
+    better = np.where(first_better, i, j)[~tie]
+    worse = np.where(first_better, j, i)[~tie]
+    return better, worse
+
+
+class Qutility(BaseEstimator):
+    """State-action utility ``Q_U(s, a)`` ranked from transitions (model-free DIVA).
+
+    Args:
+      n_actions: size of the discrete action set.
+      n_pairs: number of κ-close transition pairs to rank.
+      kappa: closeness, a fraction of the diameter of the sampled (scaled) states.
+      gamma, C: of the RankSVM on ``(state, action_scale * one_hot(a))``.
+      action_scale: weight of the action one-hot in the kernel (see the module docstring).
+      random_state: seed of the pair sampling.
+
+    Attributes:
+      ranker_: the fitted `RankSVM` on state-action inputs.
+      pair_stats_: draws, rejections and the κ radius of the pair sampling.
+    """
+
+    def __init__(self, n_actions: int = 3, n_pairs: int = 500, kappa: float = 0.1,
+                 gamma: float = 1.0, C: float = 10.0, action_scale: float = 1.0,
+                 random_state=0):
+        self.n_actions = n_actions
+        self.n_pairs = n_pairs
+        self.kappa = kappa
+        self.gamma = gamma
+        self.C = C
+        self.action_scale = action_scale
+        self.random_state = random_state
+
+    def _inputs(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        one_hot = np.zeros((len(states), self.n_actions))
+        one_hot[np.arange(len(states)), actions] = self.action_scale
+        scaled = (states - self.state_offset_) * self.state_factor_
+        return np.concatenate([scaled, one_hot], axis=1)
+
+    def fit(self, transitions: Transitions, utility) -> Qutility:
+        """Ranks κ-close transition pairs by the gain of `utility` (a fitted RankSVM, whose
+        state scaling also measures closeness, or any batch utility)."""
+        _check_count("n_actions", self.n_actions)
+        if len(transitions) < 2:
+            raise ValueError(f"need at least 2 transitions, got {len(transitions)}")
+        actions = np.asarray(transitions.actions)
+        if actions.min() < 0 or actions.max() >= self.n_actions:
+            raise ValueError(f"actions must be in [0, {self.n_actions}), got "
+                             f"[{actions.min()}, {actions.max()}]")
+        rng = np.random.default_rng(self.random_state)
+        scale = getattr(utility, "transform", None)
+        i, j, self.pair_stats_ = close_pairs(transitions.states, self.n_pairs, self.kappa,
+                                             scale=scale, rng=rng)
+        better, worse = order_by_gain(transitions, utility, i, j)
+        self.pair_stats_["ties_dropped"] = int(len(i) - len(better))
+        # States are scaled to [0, 1] over the transitions here, not by the ranker, so that
+        # the one-hot's weight `action_scale` is not scaled away.
+        lo, hi = transitions.states.min(axis=0), transitions.states.max(axis=0)
+        self.state_offset_ = lo
+        self.state_factor_ = 1.0 / np.where(hi > lo, hi - lo, 1.0)
+        inputs = self._inputs(transitions.states, actions)
+        self.ranker_ = RankSVM(gamma=self.gamma, C=self.C, scale=None,
+                               random_state=self.random_state)
+        self.ranker_.fit_pairs(inputs[better], inputs[worse])
+        return self
+
+    def q_values(self, states) -> np.ndarray:
+        """``Q_U(s, a)`` for every action: ``(n, n_actions)``."""
+        if not hasattr(self, "ranker_"):
+            raise NotFittedError("this Qutility is not fitted yet; call fit first")
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        n = len(states)
+        repeated = np.repeat(states, self.n_actions, axis=0)
+        actions = np.tile(np.arange(self.n_actions), n)
+        values = self.ranker_.decision_function(self._inputs(repeated, actions))
+        return values.reshape(n, self.n_actions)
+
+    def best_actions(self, states) -> np.ndarray:
+        """``argmax_a Q_U(s, a)`` per state (ties to the lowest index)."""
+        return np.argmax(self.q_values(states), axis=1)
+
+
+class QPolicy:
+    """``argmax_a Q_U(s, a)`` on a dm_control environment's state vector: no simulator."""
+
+    def __init__(self, env, qutility: Qutility):
+        names, _ = action_table(env)
+        if len(names) != qutility.n_actions:
+            raise ValueError(f"the Qutility has {qutility.n_actions} actions, the task "
+                             f"{len(names)}")
+        self.env = env
+        self.qutility = qutility
+
+    def __call__(self, time_step=None) -> int:
+        del time_step
+        return int(self.qutility.best_actions(state_vector(self.env)[None, :])[0])
+
+
+def model_based_agreement(env, qutility: Qutility, utility, states) -> float:
+    """Proposition 2, empirically: over `states`, the fraction where
+    ``argmax_a Q_U(s, a)`` equals the depth-1 ``argmax_a U(tr(s, a))``."""
+    from diva.lookahead import LookAhead
+
+    sim = MuJoCoSimulator.from_env(env)
+    lookahead = LookAhead(sim, utility, depth=1)
+    saved = sim.new_buffer()
+    sim.save(saved)
+    agree = 0
+    try:
+        for state in states:
+            env.task.set_state(env.physics, state)
+            agree += int(lookahead.best_action() == qutility.best_actions(state[None])[0])
+    finally:
+        sim.restore(saved)
+    return agree / len(states)

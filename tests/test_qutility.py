@@ -1,0 +1,141 @@
+import mujoco
+import numpy as np
+import pytest
+
+import diva
+from diva import cli, tasks
+from diva.qutility import (
+    QPolicy,
+    Qutility,
+    Transitions,
+    close_pairs,
+    model_based_agreement,
+    order_by_gain,
+    sample_transitions,
+)
+
+
+def shift_transitions(rng, n=300):
+    """1-D states; action 1 moves the state +0.1, action 0 moves it -0.1."""
+    states = rng.uniform(0, 1, size=(n, 1))
+    actions = rng.integers(2, size=n)
+    return Transitions(states, actions, states + np.where(actions == 1, 0.1, -0.1)[:, None])
+
+
+def test_close_pairs_honour_kappa_and_are_distinct():
+    rng = np.random.default_rng(0)
+    states = rng.uniform(size=(400, 2))
+    i, j, stats = close_pairs(states, 300, 0.1, rng=rng)
+    distances = np.linalg.norm(states[i] - states[j], axis=1)
+    assert len(i) == 300 and np.all(distances < 0.1 * stats["diameter"])
+    assert len(set(zip(i.tolist(), j.tolist(), strict=True))) == 300 and np.all(i < j)
+    assert stats["close_pairs"] + stats["rejected_pairs"] == 400 * 399 // 2
+    assert 0.0 < stats["acceptance_rate"] < 0.1
+
+
+def test_close_pairs_are_uniform_over_the_close_set():
+    # Evenly spaced points on a line: every close pair is equally likely, so the midpoints
+    # of the drawn pairs are spread evenly (mean at the centre, a quarter in each quarter).
+    states = np.linspace(0, 1, 400)[:, None]
+    i, j, _ = close_pairs(states, 3000, 0.05, rng=np.random.default_rng(1))
+    middle = (states[i, 0] + states[j, 0]) / 2
+    assert abs(middle.mean() - 0.5) < 0.02
+    assert abs(np.mean(middle < 0.25) - 0.25) < 0.03
+
+
+def test_close_pairs_bad_input():
+    states = np.zeros((10, 2))
+    with pytest.raises(ValueError, match="kappa"):
+        close_pairs(states, 5, 0.0)
+    with pytest.raises(ValueError, match="kappa"):
+        close_pairs(states, 5, 1.5)
+    with pytest.raises(ValueError, match="n_pairs"):
+        close_pairs(states, 0, 0.1)
+    with pytest.raises(ValueError, match="only"):
+        close_pairs(np.random.default_rng(0).uniform(size=(10, 2)), 40, 0.01)
+
+
+def test_the_action_with_the_larger_gain_ranks_higher():
+    rng = np.random.default_rng(2)
+    transitions = shift_transitions(rng)
+    utility = lambda s: s[:, 0]  # noqa: E731  (higher is better)
+    i, j, _ = close_pairs(transitions.states, 200, 0.2, rng=rng)
+    better, worse = order_by_gain(transitions, utility, i, j)
+    mixed = transitions.actions[better] != transitions.actions[worse]
+    assert mixed.any() and np.all(transitions.actions[better][mixed] == 1)
+    q = Qutility(n_actions=2, n_pairs=200, kappa=0.2, gamma=1.0, C=10.0).fit(transitions,
+                                                                             utility)
+    assert np.all(q.best_actions(np.linspace(0, 1, 11)[:, None]) == 1)
+
+
+def test_qutility_is_deterministic_and_checks_input():
+    transitions = shift_transitions(np.random.default_rng(3))
+    utility = lambda s: s[:, 0]  # noqa: E731
+    a = Qutility(2, 100, 0.2, random_state=5).fit(transitions, utility)
+    b = Qutility(2, 100, 0.2, random_state=5).fit(transitions, utility)
+    probe = np.linspace(0, 1, 7)[:, None]
+    np.testing.assert_array_equal(a.q_values(probe), b.q_values(probe))
+    with pytest.raises(ValueError, match="actions"):
+        Qutility(n_actions=1, n_pairs=10, kappa=0.5).fit(transitions, utility)
+
+
+@pytest.fixture(scope="module")
+def hill_car_qutility(utility_01):
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+    transitions = sample_transitions(env, 1000, seed=0)
+    q = Qutility(n_actions=3, n_pairs=500, kappa=0.1, gamma=5.0).fit(transitions, utility_01)
+    return env, q
+
+
+def test_qpolicy_reaches_the_goal_without_the_simulator(hill_car_qutility, monkeypatch):
+    env, q = hill_car_qutility
+    policy = QPolicy(env, q)
+    env.task.random.seed(0)
+    time_step = env.reset()
+    steps = 0
+    real_step = mujoco.mj_step
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the model-free policy called the simulator")
+
+    _, controls = diva.action_table(env)
+    while not time_step.last():
+        monkeypatch.setattr(mujoco, "mj_step", forbidden)
+        monkeypatch.setattr(diva.MuJoCoSimulator, "step", forbidden)
+        action = policy(time_step)
+        monkeypatch.setattr(mujoco, "mj_step", real_step)
+        monkeypatch.undo()
+        time_step = env.step(controls[action])
+        steps += 1
+    assert env.task.success(env.physics) and steps < 400
+
+
+def test_proposition_2_agreement_on_the_hill_car(hill_car_qutility, utility_01):
+    env, q = hill_car_qutility
+    grid = np.stack(np.meshgrid(np.linspace(-1.2, 0.45, 8), np.linspace(-1.5, 1.5, 8)),
+                    axis=-1).reshape(-1, 2)
+    assert model_based_agreement(env, q, utility_01, grid) > 0.8
+
+
+def test_transitions_are_seeded_and_late_variant_has_two_actions():
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+    a = sample_transitions(env, 20, late=True, seed=1)
+    b = sample_transitions(env, 20, late=True, seed=1)
+    np.testing.assert_array_equal(a.final_states, b.final_states)
+    assert a.second_actions.shape == (20,) and a.outcomes is a.final_states
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["hill-car", "--method", "diva-mf", "--pairs", "0"], "--pairs"),
+    (["hill-car", "--method", "diva-mf", "--kappa", "0"], "--kappa"),
+    (["hill-car", "--method", "diva-mf", "--kappa", "2"], "--kappa"),
+    (["bicycle", "--method", "diva-mf", "--kappa", "nan"], "--kappa"),
+    (["hill-car", "--method", "sarsa"], "--method"),
+])
+def test_bad_model_free_cli_values(args, message, capsys):
+    try:
+        code = cli.main(args)
+    except SystemExit as exit_info:
+        code = exit_info.code
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "Traceback" not in err
