@@ -45,18 +45,19 @@ def main():
                 f"diva bicycle --model {model} --runs {args.runs}"))
 
     out(f"\n## Data needed by the default variant on Randløv's model ({args.data_runs} runs "
-        "each)\n\n" + header)
+        "each; states every 10th step unless said)\n\n" + header)
     for mss in (1, 5, 20):
-        for stride in (5, 10):
-            config = default_variant(model="randlov", mss=mss, stride=stride)
-            out(row(config, args.data_runs,
-                    f"diva bicycle --model randlov --mss {mss} --stride {stride} "
+        for length in (3, 5):
+            out(row(default_variant(model="randlov", mss=mss, length=length), args.data_runs,
+                    f"diva bicycle --model randlov --mss {mss} --length {length} "
                     f"--runs {args.data_runs}"))
-    for length in (5, 10):  # fixed-length sequences (not to the fall), every 10th state
-        config = default_variant(model="randlov", until="length", length=length)
-        out(row(config, args.data_runs,
-                f"diva bicycle --model randlov --until length --length {length} "
-                f"--runs {args.data_runs}"))
+    out(f"\n## Spacing and mirror, one at a time (Randløv's model, {args.data_runs} runs "
+        "each)\n\n" + header)
+    for stride in (1, 5, 20):
+        out(row(default_variant(model="randlov", stride=stride), args.data_runs,
+                f"diva bicycle --model randlov --stride {stride} --runs {args.data_runs}"))
+    out(row(default_variant(model="randlov", mirror=False), args.data_runs,
+            f"diva bicycle --model randlov --no-mirror --runs {args.data_runs}"))
 
 
 if __name__ == "__main__":

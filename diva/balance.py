@@ -80,13 +80,11 @@ class BicycleConfig:
 
 def default_variant(**changes) -> BicycleConfig:
     """The lightest-prior variant found to balance Randløv's bicycle (docs/bicycle.md): the
-    paper's 20 MSS from random states under random control, but each run until the fall
-    and recorded every 10th step (labels ~90 % truthful instead of ~55 %), plus left-right
-    mirroring in the ranker; the paper's look-ahead, gamma and C. Sequences of up to 1,000
-    states make up to a few thousand pairs, so 2,500 are sampled (5,000 with the mirror)."""
-    variant = BicycleConfig(until="fall", length=1000, stride=10, mirror=True,
-                            constraints="sampled", n_pairs=2500)
-    return dataclasses.replace(variant, **changes)
+    paper's 20 MSS of 5 states from random states under random control, but with the
+    states recorded every 10th control step (0.1 s apart, so "later is worse" holds in
+    ~80 % of pairs instead of ~55 %), and left-right mirroring (s -> -s) in the ranker.
+    Look-ahead, gamma, C and constraints are the paper's."""
+    return dataclasses.replace(BicycleConfig(stride=10, mirror=True), **changes)
 
 
 def _start_sampler(config: BicycleConfig):
@@ -201,6 +199,47 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
             "label_truthfulness": label_truthfulness(sequences),
             "support_vectors": len(ranker.dual_coef_),
             "learn_s": t1 - t0, "balance_s": t2 - t1}
+
+
+def record_run(config: BicycleConfig, seed: int, path) -> str:
+    """Reruns run `seed` (the same utility) and writes a rerun recording of its episode:
+    a 3D replay on the MuJoCo model, the balance state and actions on either model."""
+    from diva.viz.recording import bicycle_poses, record_bicycle, record_states
+
+    config.validate()
+    rng = np.random.default_rng(seed)
+    env = tasks.load("bicycle", "balance", {"random": seed, "actions": config.actions,
+                                            "time_limit": (config.steps + 0.5) * 0.01})
+    sequences = _sequences(config, rng, env if config.model == "mujoco" else None)
+    symmetry = RandlovBicycle.symmetry if config.mirror else None
+    ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
+                     n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
+    ranker.fit(sequences)
+    meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
+    if config.model == "mujoco":
+        policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
+        poses, states, actions = bicycle_poses(env, policy, config.steps, seed=seed)
+        return str(record_bicycle(path, env, poses, states, actions,
+                                  ranker.decision_function, meta))
+    real = RandlovBicycle(config.actions, seed=seed)
+    planner = RandlovBicycle(config.actions, noise=0.0)
+    lookahead = LookAhead(planner, ranker, depth=config.depth, hold=config.hold)
+    states, actions = [real.state_vector()], []
+    for _ in range(config.steps):
+        planner.state[:] = real.state
+        actions.append(lookahead.best_action())
+        real.act(actions[-1])
+        states.append(real.state_vector())
+        if real.fallen():
+            break
+    return str(record_states(path, np.array(states), np.array(actions), _dt(),
+                             ranker.decision_function, meta))
+
+
+def _dt() -> float:
+    from diva.tasks.randlov import DT
+
+    return DT
 
 
 def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,

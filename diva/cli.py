@@ -40,10 +40,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _add_run_options(parser: argparse.ArgumentParser) -> None:
+def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of everything (default 0)")
     parser.add_argument("--json", action="store_true",
                         help="print exactly one JSON object on stdout")
+    parser.add_argument("--rrd", default=rrd_default, metavar="PATH",
+                        help="write a rerun recording (.rrd) of the run"
+                             + (f" (default {rrd_default})" if rrd_default else ""))
 
 
 def _add_hill_car_options(parser: argparse.ArgumentParser, defaults: HillCarConfig) -> None:
@@ -92,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = commands.add_parser(
         "demo", help="the main job: model-based DIVA on the hill car at friction 0.01")
-    _add_run_options(demo)
+    _add_run_options(demo, rrd_default="diva-demo.rrd")
 
     hill = commands.add_parser(
         "hill-car", help="learn a utility from one MSS and drive the hill car with it")
@@ -133,7 +136,63 @@ def build_parser() -> argparse.ArgumentParser:
                       help="diva-mf: kappa-close transition pairs (default 5000)")
     bike.add_argument("--kappa", type=_kappa,
                       help="diva-mf: closeness, fraction of the diameter (default 0.01)")
+
+    sweep = commands.add_parser(
+        "sweep", help="resumable sweeps stored in SQLite (the friction sweep of Fig. 2)")
+    sweep.add_argument("kind", choices=("friction",), help="which sweep")
+    sweep.add_argument("--runs", type=_positive_int, default=20, help="runs per point")
+    sweep.add_argument("--frictions", default="0:0.03:0.0025",
+                       help="start:stop:step (stop included) or a comma list")
+    sweep.add_argument("--methods", default="diva,diva-mf,sarsa",
+                       help="comma list of diva, diva-mf, sarsa")
+    sweep.add_argument("--sarsa-episodes", type=_positive_int, default=100,
+                       help="SARSA training budget in episodes (default 100)")
+    sweep.add_argument("--db", default="diva-sweeps.sqlite", help="results database")
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local")
+    sweep.add_argument("--address", help="Ray cluster address (default: start a local one)")
+    sweep.add_argument("--jobs", type=int, default=-1, help="parallel runs (-1: all cores)")
+    sweep.add_argument("--json", action="store_true", help="print one JSON object")
+
+    report = commands.add_parser("report", help="figures and tables from a sweep database")
+    report.add_argument("--db", default="diva-sweeps.sqlite", help="results database")
+    report.add_argument("--out", default="report", help="output folder")
+    report.add_argument("--figures", action="store_true",
+                        help="also recompute Fig. 1 (hill car fields and policies, friction "
+                             "0.01) into the output folder")
+    report.add_argument("--no-sweep", action="store_true",
+                        help="skip the sweep figure (no database needed)")
     return parser
+
+
+def _sweep(args) -> int:
+    from diva.sweep import friction_jobs, parse_frictions, parse_methods, run_sweep
+
+    jobs = friction_jobs(parse_frictions(args.frictions), parse_methods(args.methods),
+                         args.runs, args.sarsa_episodes)
+    print(f"diva: sweep {args.kind}: {len(jobs)} runs -> {args.db} ({args.backend})",
+          file=sys.stderr)
+    summary = run_sweep(jobs, db=args.db, sweep=args.kind, backend=args.backend,
+                        address=args.address, n_jobs=args.jobs, progress=not args.json)
+    if args.json:
+        json.dump(summary, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(f"{summary['ran']} runs done, {summary['skipped']} already in {summary['db']}, "
+              f"{summary['wall_s']:.0f} s")
+    return 0
+
+
+def _report(args) -> int:
+    from diva.report import write_report
+
+    if not args.no_sweep:
+        written = write_report(db=args.db, out=args.out)
+        print(f"wrote {written['figure']} and {written['table']} ({written['runs']} runs)")
+    if args.figures:
+        from diva.figures import hill_car_figure
+
+        print(f"wrote {hill_car_figure(args.out)}")
+    return 0
 
 
 def _bicycle(args) -> int:
@@ -149,6 +208,10 @@ def _bicycle(args) -> int:
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
                       progress=not args.json)
     result["config"]["recipe"] = args.recipe
+    if args.rrd is not None:
+        from diva.balance import record_run
+
+        result["recording"] = str(record_run(config, args.seed, args.rrd))
     if args.json:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")
@@ -160,6 +223,8 @@ def _bicycle(args) -> int:
     print(f"balanced {s['balanced']} of {s['runs']} runs ({config.steps} steps), median "
           f"steps {s['median_steps']:g}, label truthfulness {s['label_truthfulness']:.2f}, "
           f"wall {s['wall_s']:.1f} s")
+    if "recording" in result:
+        print(f"rerun recording of run seed {args.seed}: {result['recording']}")
     return 0
 
 
@@ -186,13 +251,23 @@ def _print_human(result: dict, wall: float) -> None:
     print(f"success {summary['success_rate']:.0%} of {summary['episodes']} episodes, "
           f"median steps to goal {median_text}; learning {result['timings']['learn_s']:.2f} s, "
           f"total {wall:.1f} s")
+    if "recording" in result:
+        print(f"rerun recording: {result['recording']} (open with `rerun "
+              f"{result['recording']}`; recording took {result['timings']['recording_s']:.1f} s)")
 
 
 def _run_hill_car(config: HillCarConfig, args) -> int:
     start = time.perf_counter()
     print(f"diva: hill car, friction {config.friction}, {config.episodes} episodes ...",
           file=sys.stderr)
-    result = run_hill_car(config, progress=not args.json)
+    result = run_hill_car(config, progress=not args.json, record=args.rrd is not None)
+    artifacts = result.pop("_artifacts", None)
+    if artifacts is not None:
+        from diva.viz.recording import record_hill_car
+
+        recorded = time.perf_counter()
+        result["recording"] = str(record_hill_car(args.rrd, result, artifacts).resolve())
+        result["timings"]["recording_s"] = time.perf_counter() - recorded
     wall = time.perf_counter() - start
     result["timings"]["wall_s"] = wall
     if args.json:
@@ -213,6 +288,10 @@ def main(argv=None) -> int:
             return _run_hill_car(_hill_car_config(args), args)
         if args.command == "bicycle":
             return _bicycle(args)
+        if args.command == "sweep":
+            return _sweep(args)
+        if args.command == "report":
+            return _report(args)
     except (ValueError, TypeError) as error:
         print(f"diva: error: {error}", file=sys.stderr)
         return 2

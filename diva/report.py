@@ -1,0 +1,95 @@
+"""`diva report`: the friction sweep's figure (Fig. 2) and table from the results database."""
+
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import mannwhitneyu
+
+from diva.sweep import DEFAULT_DB, ResultStore
+
+
+def sweep_statistics(rows: list[dict]) -> dict:
+    """Per method and friction: runs, failures, mean/std/median of steps."""
+    grouped: dict = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        grouped[row["method"]][row["friction"]].append(row)
+    stats = {}
+    for method, by_friction in grouped.items():
+        frictions = sorted(by_friction)
+        series = {"friction": frictions, "runs": [], "failures": [], "mean": [], "std": [],
+                  "median": [], "steps": []}
+        for f in frictions:
+            steps = np.array([r["steps"] for r in by_friction[f]], dtype=float)
+            series["runs"].append(len(steps))
+            series["failures"].append(sum(not r["success"] for r in by_friction[f]))
+            series["mean"].append(float(steps.mean()))
+            series["std"].append(float(steps.std(ddof=1)) if len(steps) > 1 else 0.0)
+            series["median"].append(float(np.median(steps)))
+            series["steps"].append(steps)
+        stats[method] = series
+    return stats
+
+
+def _test(a: np.ndarray, b: np.ndarray) -> str:
+    if len(a) < 2 or len(b) < 2:
+        return "-"
+    if np.all(a == a[0]) and np.all(b == b[0]) and a[0] == b[0]:
+        return "p = 1 (identical)"
+    p = mannwhitneyu(a, b, alternative="two-sided").pvalue
+    better = "DIVA" if np.median(a) < np.median(b) else "SARSA"
+    return f"p = {p:.2g}" + (f" ({better} faster)" if p < 0.05 else "")
+
+
+def markdown_table(stats: dict) -> str:
+    methods = [m for m in ("diva", "diva-mf", "sarsa") if m in stats]
+    frictions = sorted({f for m in methods for f in stats[m]["friction"]})
+    head = "| friction | " + " | ".join(
+        f"{m}: runs / failures / mean ± sd steps" for m in methods)
+    tests = [m for m in ("diva", "diva-mf") if m in stats and "sarsa" in stats]
+    head += "".join(f" | {m} vs sarsa (Mann-Whitney U)" for m in tests) + " |\n"
+    head += "|---" * (1 + len(methods) + len(tests)) + "|\n"
+    lines = []
+    for f in frictions:
+        cells, steps = [], {}
+        for m in methods:
+            s = stats[m]
+            if f in s["friction"]:
+                k = s["friction"].index(f)
+                cells.append(f"{s['runs'][k]} / {s['failures'][k]} / "
+                             f"{s['mean'][k]:.0f} ± {s['std'][k]:.0f}")
+                steps[m] = s["steps"][k]
+            else:
+                cells.append("-")
+        for m in tests:
+            cells.append(_test(steps[m], steps["sarsa"])
+                         if m in steps and "sarsa" in steps else "-")
+        lines.append(f"| {f:g} | " + " | ".join(cells) + " |\n")
+    return head + "".join(lines)
+
+
+def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction") -> dict:
+    """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out`."""
+    from diva.viz import figures
+
+    path = Path(db)
+    if not path.exists():
+        raise ValueError(f"no results database at {str(path)!r}; run `diva sweep` first")
+    store = ResultStore(path)
+    try:
+        rows = store.rows(sweep)
+    finally:
+        store.close()
+    if not rows:
+        raise ValueError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
+    stats = sweep_statistics(rows)
+    out = Path(out)
+    figure = figures.friction_sweep(stats, out / "fig2_friction.png")
+    table = out / "fig2_friction.md"
+    table.parent.mkdir(parents=True, exist_ok=True)
+    table.write_text(
+        "# Friction sweep (Fig. 2)\n\n"
+        f"Made by `diva report --db {db} --out {out}` from {len(rows)} runs. Steps to the "
+        "goal per run; a failed run counts as the time limit (1,000 steps). Two-sided "
+        "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats))
+    return {"figure": str(figure), "table": str(table), "runs": len(rows)}

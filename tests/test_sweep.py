@@ -1,0 +1,124 @@
+import json
+import sqlite3
+
+import pytest
+
+import diva.sweep as sweep
+from diva import cli
+from diva.report import write_report
+from diva.sweep import Job, ResultStore, friction_jobs, parse_frictions, parse_methods
+
+
+def fake_run_job(job):
+    """A stand-in run: instant, deterministic, and it counts its calls."""
+    fake_run_job.calls.append(job)
+    if getattr(fake_run_job, "fail_on", None) == job:
+        raise RuntimeError("worker died")
+    steps = 100 + int(1000 * job.friction) + job.seed + (50 if job.method == "sarsa" else 0)
+    return {"steps": steps, "success": True, "transitions": 999, "learn_s": 0.0,
+            "evaluate_s": 0.0, "wall_s": 0.0}
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    fake_run_job.calls = []
+    fake_run_job.fail_on = None
+    monkeypatch.setattr(sweep, "run_job", fake_run_job)
+    return fake_run_job
+
+
+def test_parse_specs():
+    assert parse_frictions("0:0.01:0.0025") == [0.0, 0.0025, 0.005, 0.0075, 0.01]
+    assert parse_frictions("0.01,0.02") == [0.01, 0.02]
+    for bad in ("0:0.1:0.01", "a:b:c", "0.02:0.01:0.005", "0:0.01:0", "", "-0.01"):
+        with pytest.raises(ValueError, match="frictions"):
+            parse_frictions(bad)
+    assert parse_methods("diva,sarsa") == ["diva", "sarsa"]
+    with pytest.raises(ValueError, match="methods"):
+        parse_methods("diva,dqn")
+    with pytest.raises(ValueError, match="runs"):
+        friction_jobs([0.01], ["diva"], 0)
+
+
+def test_config_hash_separates_configurations_not_seeds():
+    assert Job("diva", 0.01, 0).config_hash() == Job("diva", 0.01, 5).config_hash()
+    assert Job("diva", 0.01, 0).config_hash() != Job("diva", 0.02, 0).config_hash()
+    assert Job("sarsa", 0.01, 0, 100).config_hash() != Job("sarsa", 0.01, 0, 50).config_hash()
+
+
+def test_rerun_skips_finished_runs(tmp_path, fake):
+    db = tmp_path / "runs.sqlite"
+    jobs = friction_jobs([0.0, 0.01], ["diva", "sarsa"], 3)
+    first = sweep.run_sweep(jobs, db=db, n_jobs=1)
+    assert first["ran"] == 12 and len(fake.calls) == 12
+    second = sweep.run_sweep(jobs, db=db, n_jobs=1)
+    assert second == {**second, "ran": 0, "skipped": 12} and len(fake.calls) == 12
+
+
+def test_a_crash_mid_sweep_loses_nothing_and_redoes_nothing(tmp_path, fake):
+    db = tmp_path / "runs.sqlite"
+    jobs = friction_jobs([0.0, 0.01], ["diva"], 4)
+    fake.fail_on = jobs[5]
+    with pytest.raises(RuntimeError, match="worker died"):
+        sweep.run_sweep(jobs, db=db, n_jobs=1)
+    store = ResultStore(db)
+    stored = store.finished()
+    store.close()
+    assert len(stored) == 5  # the five runs before the crash, each whole
+    fake.fail_on = None
+    fake.calls = []
+    sweep.run_sweep(jobs, db=db, n_jobs=1)
+    assert [j for j in fake.calls] == jobs[5:]  # only the missing runs ran
+    rows = sqlite3.connect(db).execute("SELECT COUNT(*), COUNT(DISTINCT seed) FROM runs")
+    assert rows.fetchone() == (8, 4)
+
+
+def test_two_stores_on_one_database(tmp_path, fake):
+    db = tmp_path / "runs.sqlite"
+    a, b = ResultStore(db), ResultStore(db)
+    job = Job("diva", 0.01, 0)
+    metrics = fake_run_job(job)
+    a.add("friction", job, metrics, {})
+    b.add("friction", job, metrics, {})  # the same run from a second sweep: ignored
+    b.add("friction", Job("diva", 0.01, 1), metrics, {})
+    assert len(a.finished()) == 2 and len(b.finished()) == 2
+    row = json.loads(a.connection.execute("SELECT config FROM runs").fetchone()[0])
+    assert row["method"] == "diva" and row["friction"] == 0.01
+    a.close()
+    b.close()
+
+
+def test_report_writes_the_figure_and_table(tmp_path, fake):
+    db = tmp_path / "runs.sqlite"
+    sweep.run_sweep(friction_jobs([0.0, 0.01, 0.02], ["diva", "sarsa"], 4), db=db, n_jobs=1)
+    written = write_report(db=db, out=tmp_path / "out")
+    png = (tmp_path / "out" / "fig2_friction.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    table = (tmp_path / "out" / "fig2_friction.md").read_text()
+    assert "| 0.01 | 4 / 0 / 112 ± 1 | 4 / 0 / 162 ± 1 | p = 0.029 (DIVA faster) |" in table
+    assert written["runs"] == 24
+
+
+def test_report_and_sweep_cli_errors(tmp_path, capsys):
+    for args, message in ((["report", "--db", str(tmp_path / "none.sqlite")], "no results"),
+                          (["sweep", "friction", "--frictions", "0:1:0.1"], "frictions"),
+                          (["sweep", "friction", "--methods", "ppo"], "methods"),
+                          (["sweep", "friction", "--runs", "0"], "--runs")):
+        try:
+            code = cli.main(args)
+        except SystemExit as exit_info:
+            code = exit_info.code
+        err = capsys.readouterr().err
+        assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_ray_backend_runs_a_tiny_sweep(tmp_path):
+    ray = pytest.importorskip("ray")
+    db = tmp_path / "runs.sqlite"
+    jobs = friction_jobs([0.01], ["diva"], 2)
+    result = sweep.run_sweep(jobs, db=db, backend="ray", n_jobs=2)
+    assert result["ran"] == 2 and not ray.is_initialized()
+    store = ResultStore(db)
+    rows = store.rows()
+    store.close()
+    assert sorted(r["seed"] for r in rows) == [0, 1] and all(r["success"] for r in rows)

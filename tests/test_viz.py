@@ -1,0 +1,78 @@
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from diva.balance import record_run
+from diva.experiments import HillCarConfig, run_hill_car
+from diva.viz import figures
+from diva.viz.recording import record_hill_car
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def entity_rows(path) -> dict:
+    rows: dict = {}
+    for chunk in RrdReader(str(path)).store().stream().to_chunks():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    return rows
+
+
+@pytest.fixture(scope="module")
+def hill_car_run():
+    config = HillCarConfig(friction=0.01, mss_length=400, n_pairs=400, episodes=2,
+                           method="diva-mf", transitions=300, pairs=100)
+    result = run_hill_car(config, record=True)
+    return result, result.pop("_artifacts")
+
+
+def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
+    result, artifacts = hill_car_run
+    path = record_hill_car(tmp_path / "hill.rrd", result, artifacts, grid_shape=(8, 12))
+    rows = entity_rows(path)
+    for entity in ("/config", "/metrics", "/mss", "/phase/utility", "/phase/decisions",
+                   "/phase/q_decisions", "/phase/trajectory/0", "/phase/trajectory/1"):
+        assert entity in rows, sorted(rows)
+    steps = artifacts["episodes"][0]["steps"]
+    assert rows["/episode/0/position"] == steps + 1  # every state, the start included
+    assert rows["/episode/0/action"] == steps
+    assert rows["/phase/utility"] == 1
+
+
+def test_bicycle_recording_replays_the_bodies(tmp_path):
+    from diva.balance import BicycleConfig
+
+    path = record_run(BicycleConfig(model="mujoco", steps=60), seed=0, path=tmp_path / "b.rrd")
+    rows = entity_rows(path)
+    for body in ("frame", "rear_wheel", "front_wheel", "fork", "rider"):
+        assert rows[f"/world/{body}"] >= 40  # a pose per step, up to the fall or the limit
+    assert rows["/bicycle/tilt"] == rows["/world/frame"] - 1  # plus the static shape row
+    assert "/bicycle/utility" in rows
+
+
+def test_friction_sweep_figure_is_a_png(tmp_path):
+    stats = {"diva": {"friction": [0.0, 0.01], "mean": [120, 160], "std": [5, 6]},
+             "sarsa": {"friction": [0.0, 0.01], "mean": [100, 130], "std": [9, 8]}}
+    path = figures.friction_sweep(stats, tmp_path / "fig2.png")
+    data = path.read_bytes()
+    assert data[:8] == PNG and len(data) > 20_000
+
+
+def test_bicycle_figures_are_pngs(tmp_path):
+    rows = [{"mss": m, "length": n, "balanced_fraction": f}
+            for m, n, f in ((1, 5, 0.5), (5, 5, 1.0), (1, 3, 0.2), (5, 3, 0.9))]
+    a = figures.bicycle_data(rows, tmp_path / "data.png")
+    states = np.zeros((200, 4))
+    states[:, 1] = 0.01 * np.sin(np.arange(200) / 20)
+    b = figures.bicycle_trajectory(states, 0.01, tmp_path / "trajectory.png")
+    for path in (a, b):
+        assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000
+
+
+def test_hill_car_panels_figure(hill_car_run, tmp_path):
+    _, artifacts = hill_car_run
+    env = artifacts["env"]
+    fields = {"utility": np.random.default_rng(0).uniform(size=(6, 9)),
+              "diva_actions": np.zeros((6, 9), dtype=int), "mss": artifacts["sequences"]}
+    path = figures.hill_car_panels(fields, (-1.2, 0.5, -2.1, 2.1), list(env.task.actions),
+                                   tmp_path / "fig1.png")
+    assert path.read_bytes()[:8] == PNG and path.stat().st_size > 30_000

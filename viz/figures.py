@@ -1,0 +1,129 @@
+"""Matplotlib figures of the paper, drawn headless (Agg) into PNG files."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+# The paper's colour code for methods and for the hill car's actions.
+METHOD_STYLE = {"diva": ("DIVA (model-based)", "tab:red"),
+                "diva-mf": ("DIVA (model-free)", "tab:orange"),
+                "sarsa": ("SARSA(λ), tile coding", "tab:blue")}
+ACTION_COLOURS = {"backward": "tab:blue", "neutral": "tab:green", "forward": "tab:red"}
+
+
+def friction_sweep(stats: dict, path, time_limit: int = 1000) -> Path:
+    """Fig. 2: steps to the goal (mean ± standard deviation over runs; failed runs count
+    as the time limit) against friction, one line per method.
+
+    `stats`: ``{method: {"friction": [...], "mean": [...], "std": [...]}}``.
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    for method, series in stats.items():
+        label, colour = METHOD_STYLE.get(method, (method, None))
+        f, mean, std = (np.asarray(series[k], dtype=float) for k in ("friction", "mean", "std"))
+        ax.plot(f, mean, marker="o", color=colour, label=label)
+        ax.fill_between(f, mean - std, mean + std, color=colour, alpha=0.15)
+    ax.axhline(time_limit, color="grey", linestyle=":", linewidth=1)
+    ax.text(ax.get_xlim()[0], time_limit, " time limit (failure)", va="bottom", fontsize=8,
+            color="grey")
+    ax.set_xlabel("friction (fraction of speed lost per control step)")
+    ax.set_ylabel("control steps to the goal (0.03 s each)")
+    ax.set_title("Hill car: steps to the goal against friction")
+    ax.legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def _action_image(actions: np.ndarray, names) -> np.ndarray:
+    from matplotlib.colors import to_rgb
+
+    palette = np.array([to_rgb(ACTION_COLOURS.get(n, "grey")) for n in names])
+    return palette[actions]
+
+
+def hill_car_panels(panels: dict, extent, names, path) -> Path:
+    """Fig. 1 (a-f) for the hill car, from fields on a (speed, position) grid.
+
+    `panels` may hold: ``mss`` (list of (T, 2) sequences), ``utility`` (rows, cols),
+    ``sarsa_value``, ``diva_actions``, ``sarsa_actions``, ``q_actions`` (action indices).
+    `extent` = (x_min, x_max, v_min, v_max); row 0 of every field is the highest speed.
+    """
+    order = [("mss", "(a) Murphy state sequence"), ("utility", "(b) DIVA utility U"),
+             ("sarsa_value", "(c) SARSA(λ) value max_a q"),
+             ("diva_actions", "(d) DIVA policy argmax_a U(tr(s, a))"),
+             ("sarsa_actions", "(e) SARSA(λ) policy"),
+             ("q_actions", "(f) model-free DIVA: argmax_a Q_U(s, a)")]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), dpi=110)
+    for ax, (key, title) in zip(axes.flat, order, strict=True):
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("position x (m)")
+        ax.set_ylabel("speed dx/dt (m/s)")
+        if key not in panels:
+            ax.text(0.5, 0.5, "not run", ha="center", transform=ax.transAxes)
+            continue
+        data = panels[key]
+        if key == "mss":
+            for sequence in data:
+                points = ax.scatter(sequence[:, 0], sequence[:, 1],
+                                    c=np.arange(len(sequence)), s=3, cmap="viridis")
+            fig.colorbar(points, ax=ax, label="time step in the MSS")
+            ax.set_xlim(extent[0], extent[1])
+            ax.set_ylim(extent[2], extent[3])
+        elif key.endswith("actions"):
+            ax.imshow(_action_image(data, names), extent=extent, aspect="auto")
+            from matplotlib.patches import Patch
+
+            ax.legend(handles=[Patch(color=ACTION_COLOURS[n], label=n) for n in names
+                               if n in ACTION_COLOURS], fontsize=7, loc="lower left")
+        else:
+            image = ax.imshow(data, extent=extent, aspect="auto", cmap="viridis")
+            fig.colorbar(image, ax=ax)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def bicycle_data(rows: list[dict], path) -> Path:
+    """Runs balanced (fraction) against the number of MSS, one line per MSS length.
+
+    `rows`: dicts with ``mss``, ``length``, ``balanced_fraction``.
+    """
+    fig, ax = plt.subplots(figsize=(5.6, 4.0), dpi=120)
+    for length in sorted({r["length"] for r in rows}):
+        points = sorted((r["mss"], r["balanced_fraction"]) for r in rows if r["length"] == length)
+        ax.plot(*zip(*points, strict=True), marker="o", label=f"MSS of {length} states")
+    ax.set_xscale("log")
+    ax.set_xlabel("number of Murphy sequences")
+    ax.set_ylabel("runs balanced 30,000 steps (fraction)")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title("Bicycle (Randløv's model): data needed")
+    ax.legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def bicycle_trajectory(states: np.ndarray, dt: float, path, title: str = "") -> Path:
+    """Tilt and handlebar angle over time of one balance episode."""
+    fig, ax = plt.subplots(figsize=(7.0, 3.4), dpi=120)
+    t = np.arange(len(states)) * dt
+    ax.plot(t, np.degrees(states[:, 1]), label="tilt ω", lw=0.8)
+    ax.plot(t, np.degrees(states[:, 0]), label="handlebar θ", lw=0.8)
+    ax.axhline(12, color="grey", ls=":", lw=1)
+    ax.axhline(-12, color="grey", ls=":", lw=1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("angle (degrees)")
+    ax.set_title(title or "Bicycle: a balance episode")
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path)
