@@ -9,11 +9,19 @@ from scipy.stats import mannwhitneyu
 from diva.sweep import DEFAULT_DB, ResultStore
 
 
+def series_label(row: dict) -> str:
+    """The method, plus SARSA's training budget where it is not the default 100."""
+    episodes = row.get("config", {}).get("episodes")
+    if row["method"] == "sarsa" and episodes not in (None, 100):
+        return f"sarsa-{episodes}"
+    return row["method"]
+
+
 def sweep_statistics(rows: list[dict]) -> dict:
     """Per method and friction: runs, failures, mean/std/median of steps."""
     grouped: dict = defaultdict(lambda: defaultdict(list))
     for row in rows:
-        grouped[row["method"]][row["friction"]].append(row)
+        grouped[series_label(row)][row["friction"]].append(row)
     stats = {}
     for method, by_friction in grouped.items():
         frictions = sorted(by_friction)
@@ -43,6 +51,7 @@ def _test(a: np.ndarray, b: np.ndarray) -> str:
 
 def markdown_table(stats: dict) -> str:
     methods = [m for m in ("diva", "diva-mf", "sarsa") if m in stats]
+    methods += sorted(m for m in stats if m not in methods)
     frictions = sorted({f for m in methods for f in stats[m]["friction"]})
     head = "| friction | " + " | ".join(
         f"{m}: runs / failures / mean ± sd steps" for m in methods)

@@ -184,14 +184,14 @@ class ResultStore:
                  float(metrics["wall_s"]), json.dumps(versions)))
 
     def rows(self, sweep: str | None = None) -> list[dict]:
-        query = "SELECT method, friction, seed, steps, success, metrics FROM runs"
+        query = "SELECT method, friction, seed, steps, success, metrics, config FROM runs"
         args: tuple = ()
         if sweep is not None:
             query += " WHERE sweep = ?"
             args = (sweep,)
         return [{"method": m, "friction": f, "seed": s, "steps": st, "success": bool(ok),
-                 "metrics": json.loads(js)}
-                for m, f, s, st, ok, js in self.connection.execute(query, args)]
+                 "metrics": json.loads(js), "config": json.loads(cfg)}
+                for m, f, s, st, ok, js, cfg in self.connection.execute(query, args)]
 
 
 def _local(jobs: list[Job], n_jobs: int) -> Iterator[tuple[Job, dict]]:

@@ -14,3 +14,18 @@ def neutral_mss_01():
 @pytest.fixture(scope="session")
 def utility_01(neutral_mss_01):
     return diva.RankSVM(gamma=1.0, C=10.0, n_pairs=2000, random_state=0).fit(neutral_mss_01)
+
+
+@pytest.fixture
+def cli_error(capsys):
+    """Runs `diva` in-process on bad arguments; returns (exit code, stderr)."""
+    from diva import cli
+
+    def run(args):
+        try:
+            code = cli.main(args)
+        except SystemExit as exit_info:  # argparse's own errors
+            code = exit_info.code
+        return code, capsys.readouterr().err
+
+    return run

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import diva
-from diva import cli, tasks
+from diva import tasks
 from diva.tasks import randlov
 from diva.tasks.randlov import RandlovBicycle
 
@@ -174,10 +174,6 @@ def test_mirrored_ranker_is_symmetric():
      (["bicycle", "--steps", "0"], "--steps"), (["bicycle", "--model", "bmx"], "--model"),
      (["bicycle", "--steps", "x"], "--steps")],
 )
-def test_bad_bicycle_cli_values(args, message, capsys):
-    try:
-        code = cli.main(args)
-    except SystemExit as exit_info:
-        code = exit_info.code
-    err = capsys.readouterr().err
+def test_bad_bicycle_cli_values(args, message, cli_error):
+    code, err = cli_error(args)
     assert code == 2 and message in err and "Traceback" not in err

@@ -4,8 +4,6 @@ import sys
 
 import pytest
 
-from diva import cli
-
 
 def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "diva.cli", *args], capture_output=True,
@@ -34,16 +32,12 @@ def test_json_output_is_exactly_one_object():
         (["fly"], "invalid choice"),
     ],
 )
-def test_bad_input_exits_nonzero_with_one_line(args, message, capsys):
-    try:
-        code = cli.main(args)
-    except SystemExit as exit_info:  # argparse's own errors
-        code = exit_info.code
-    captured = capsys.readouterr()
+def test_bad_input_exits_nonzero_with_one_line(args, message, cli_error):
+    code, err = cli_error(args)
     assert code == 2
-    lines = [line for line in captured.err.splitlines() if line.startswith("diva: error")]
-    assert len(lines) == 1 and message in lines[0], captured.err
-    assert "Traceback" not in captured.err
+    lines = [line for line in err.splitlines() if line.startswith("diva: error")]
+    assert len(lines) == 1 and message in lines[0], err
+    assert "Traceback" not in err
 
 
 def test_help_lists_the_commands():

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import diva
-from diva import cli, tasks
+from diva import tasks
 from diva.qutility import (
     QPolicy,
     Qutility,
@@ -132,10 +132,6 @@ def test_transitions_are_seeded_and_late_variant_has_two_actions():
     (["bicycle", "--method", "diva-mf", "--kappa", "nan"], "--kappa"),
     (["hill-car", "--method", "sarsa"], "--method"),
 ])
-def test_bad_model_free_cli_values(args, message, capsys):
-    try:
-        code = cli.main(args)
-    except SystemExit as exit_info:
-        code = exit_info.code
-    err = capsys.readouterr().err
+def test_bad_model_free_cli_values(args, message, cli_error):
+    code, err = cli_error(args)
     assert code == 2 and message in err and "Traceback" not in err

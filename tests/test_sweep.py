@@ -4,7 +4,6 @@ import sqlite3
 import pytest
 
 import diva.sweep as sweep
-from diva import cli
 from diva.report import write_report
 from diva.sweep import Job, ResultStore, friction_jobs, parse_frictions, parse_methods
 
@@ -99,16 +98,12 @@ def test_report_writes_the_figure_and_table(tmp_path, fake):
     assert written["runs"] == 24
 
 
-def test_report_and_sweep_cli_errors(tmp_path, capsys):
+def test_report_and_sweep_cli_errors(tmp_path, cli_error):
     for args, message in ((["report", "--db", str(tmp_path / "none.sqlite")], "no results"),
                           (["sweep", "friction", "--frictions", "0:1:0.1"], "frictions"),
                           (["sweep", "friction", "--methods", "ppo"], "methods"),
                           (["sweep", "friction", "--runs", "0"], "--runs")):
-        try:
-            code = cli.main(args)
-        except SystemExit as exit_info:
-            code = exit_info.code
-        err = capsys.readouterr().err
+        code, err = cli_error(args)
         assert code == 2 and message in err and "Traceback" not in err
 
 

@@ -23,7 +23,8 @@ def friction_sweep(stats: dict, path, time_limit: int = 1000) -> Path:
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
     for method, series in stats.items():
-        label, colour = METHOD_STYLE.get(method, (method, None))
+        label, colour = METHOD_STYLE.get(method, (method.replace("sarsa-", "SARSA(λ), ")
+                                                  + " episodes", None))
         f, mean, std = (np.asarray(series[k], dtype=float) for k in ("friction", "mean", "std"))
         ax.plot(f, mean, marker="o", color=colour, label=label)
         ax.fill_between(f, mean - std, mean + std, color=colour, alpha=0.15)
@@ -119,10 +120,8 @@ def bicycle_trajectory(states: np.ndarray, dt: float, path, title: str = "") -> 
     t = np.arange(len(states)) * dt
     ax.plot(t, np.degrees(states[:, 1]), label="tilt ω", lw=0.8)
     ax.plot(t, np.degrees(states[:, 0]), label="handlebar θ", lw=0.8)
-    ax.axhline(12, color="grey", ls=":", lw=1)
-    ax.axhline(-12, color="grey", ls=":", lw=1)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("angle (degrees)")
+    ax.set_ylabel("angle (degrees; a fall is |tilt| > 12)")
     ax.set_title(title or "Bicycle: a balance episode")
     ax.legend(loc="upper right")
     fig.tight_layout()
