@@ -11,7 +11,7 @@ import numpy as np
 # The paper's colour code for methods and for the hill car's actions.
 METHOD_STYLE = {"diva": ("DIVA (model-based)", "tab:red"),
                 "diva-mf": ("DIVA (model-free)", "tab:orange"),
-                "sarsa": ("SARSA(λ), tile coding", "tab:blue")}
+                "sarsa": ("SARSA(λ), tile coding, 100 episodes", "tab:blue")}
 ACTION_COLOURS = {"backward": "tab:blue", "neutral": "tab:green", "forward": "tab:red"}
 
 
@@ -22,19 +22,24 @@ def friction_sweep(stats: dict, path, time_limit: int = 1000) -> Path:
     `stats`: ``{method: {"friction": [...], "mean": [...], "std": [...]}}``.
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    extra_colours = iter(["tab:cyan", "tab:purple", "tab:brown", "tab:olive"])
     for method, series in stats.items():
-        label, colour = METHOD_STYLE.get(method, (method.replace("sarsa-", "SARSA(λ), ")
-                                                  + " episodes", None))
         f, mean, std = (np.asarray(series[k], dtype=float) for k in ("friction", "mean", "std"))
-        ax.plot(f, mean, marker="o", color=colour, label=label)
-        ax.fill_between(f, mean - std, mean + std, color=colour, alpha=0.15)
+        if method in METHOD_STYLE:
+            label, colour = METHOD_STYLE[method]
+            ax.plot(f, mean, marker="o", color=colour, label=label)
+            ax.fill_between(f, mean - std, mean + std, color=colour, alpha=0.15)
+        else:  # e.g. SARSA with another training budget: a dashed line, no band
+            label = method.replace("sarsa-", "SARSA(λ), ") + " episodes"
+            ax.plot(f, mean, marker="s", ms=4, ls="--", color=next(extra_colours, "grey"),
+                    label=label)
     ax.axhline(time_limit, color="grey", linestyle=":", linewidth=1)
-    ax.text(ax.get_xlim()[0], time_limit, " time limit (failure)", va="bottom", fontsize=8,
-            color="grey")
+    ax.text(0.99, time_limit, "time limit (failure) ", va="bottom", ha="right", fontsize=8,
+            color="grey", transform=ax.get_yaxis_transform())
     ax.set_xlabel("friction (fraction of speed lost per control step)")
     ax.set_ylabel("control steps to the goal (0.03 s each)")
     ax.set_title("Hill car: steps to the goal against friction")
-    ax.legend()
+    ax.legend(loc="center left", fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
 
