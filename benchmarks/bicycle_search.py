@@ -41,6 +41,15 @@ STAGES = {
              behaviour="nothing", start_angle=0.02, start_rate=0.1, constraints="sampled",
              n_pairs=2500, depth=depth, hold=hold, gamma=gamma, C=100.0)
         for depth, hold in ((1, 5), (2, 3)) for gamma in (3.0, 10.0, 30.0)],
+    # 5: MuJoCo, the variant that balances Randløv's model (states every 10th step), with
+    # and without the mirror, other spacings, and longer look-ahead horizons.
+    5: [dict(model="mujoco", stride=10), dict(model="mujoco", stride=10, mirror=True),
+        dict(model="mujoco", stride=20, mirror=True),
+        dict(model="mujoco", stride=10, mirror=True, length=10),
+        dict(model="mujoco", stride=10, mirror=True, depth=1, hold=5),
+        dict(model="mujoco", stride=10, mirror=True, depth=2, hold=5),
+        dict(model="mujoco", stride=10, mirror=True, depth=1, hold=5, mss=100),
+        dict(model="mujoco", stride=10, mirror=True, depth=1, hold=10, mss=100, gamma=3.0)],
 }
 
 

@@ -8,6 +8,9 @@
    of tilt and tilt rate across the 5 first actions after the look-ahead horizon.
 3. The look-ahead with a hand-made utility `-|ω + ω̇/2.15| - 0.01|θ|` (not DIVA: a check
    that the look-ahead itself can balance): steps balanced (of 2,000) against depth/hold.
+4. On MuJoCo at depth 1, hold 5 (where the hand-made utility balances): the first actions
+   chosen by a learned utility (the default variant's, run seed 0) against the hand-made
+   utility's, over the near-upright states of section 2.
 """
 
 import sys
@@ -16,7 +19,7 @@ import numpy as np
 
 import diva
 from diva import tasks
-from diva.balance import BicycleConfig, _sequences, label_truthfulness
+from diva.balance import BicycleConfig, _sequences, default_variant, label_truthfulness
 from diva.tasks.randlov import RandlovBicycle
 
 
@@ -88,6 +91,24 @@ def main():
                                       episodes=1, seed=seed)
             steps.append(result["steps"])
         out(f"| {depth}, {hold} | {', '.join(map(str, steps))} |\n")
+
+    config = default_variant(model="mujoco")
+    ranker = diva.RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
+                          symmetry=RandlovBicycle.symmetry)
+    ranker.fit(_sequences(config, np.random.default_rng(0), env))
+    by_hand = diva.LookAhead(mj_sim, hand, depth=1, hold=5)
+    learned = diva.LookAhead(mj_sim, ranker, depth=1, hold=5)
+    names = diva.action_table(env)[0]
+    table = np.zeros((len(names), len(names)), dtype=int)
+    for state in states:
+        set_mujoco(state)
+        table[by_hand.best_action(), learned.best_action()] += 1
+    out("\n## 4. First actions at depth 1, hold 5 on MuJoCo: hand-made (rows) against the "
+        "learned utility of the default variant (columns), 50 near-upright states\n\n"
+        "| hand \\ learned | " + " | ".join(names) + " |\n|---|" + "---|" * len(names) + "\n")
+    for name, row in zip(names, table, strict=True):
+        out(f"| {name} | " + " | ".join(map(str, row)) + " |\n")
+    out(f"\nAgreement: {np.trace(table)} of {table.sum()}.\n")
 
 
 if __name__ == "__main__":
