@@ -1,0 +1,66 @@
+"""What rerun recording adds to a run.
+
+    python benchmarks/recording_cost.py > docs/recording.md
+"""
+
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from diva import tasks
+from diva.experiments import HillCarConfig, run_hill_car
+from diva.viz.recording import PhaseGrid, decision_map, record_bicycle, record_hill_car
+
+
+def main():
+    out = sys.stdout.write
+    folder = Path(tempfile.mkdtemp())
+    run_hill_car(HillCarConfig(friction=0.01, episodes=1))  # warm-up: imports, caches
+    start = time.perf_counter()
+    run_hill_car(HillCarConfig(friction=0.01))
+    plain = time.perf_counter() - start
+    start = time.perf_counter()
+    result = run_hill_car(HillCarConfig(friction=0.01), record=True)
+    artifacts = result.pop("_artifacts")
+    run = time.perf_counter() - start
+    start = time.perf_counter()
+    path = record_hill_car(folder / "demo.rrd", result, artifacts)
+    write = time.perf_counter() - start
+    start = time.perf_counter()
+    env_h = artifacts["env"]
+    low, high = env_h.task.state_bounds()
+    decision_map(env_h, artifacts["ranker"],
+                 PhaseGrid(low, [env_h.task.goal_position, high[1]], (60, 90)))
+    decisions = time.perf_counter() - start
+
+    env = tasks.load("bicycle", "balance")
+    steps = 30000
+    rng = np.random.default_rng(0)
+    quaternions = rng.normal(size=(steps + 1, 4))
+    quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
+    poses = {body: (rng.normal(size=(steps + 1, 3)), quaternions)
+             for body in ("frame", "rear_wheel", "front_wheel", "fork", "rider")}
+    start = time.perf_counter()
+    bike = record_bicycle(folder / "bike.rrd", env, poses, rng.normal(size=(steps + 1, 4)),
+                          rng.integers(5, size=steps), lambda s: -np.abs(s).sum(axis=1))
+    bike_write = time.perf_counter() - start
+
+    out("# What recording costs\n\n"
+        f"Made by `python benchmarks/recording_cost.py > docs/recording.md` "
+        f"({platform.machine()}, rerun-sdk 0.41).\n\n"
+        "| run | without recording | with recording |\n|---|---|---|\n"
+        f"| `diva demo` (hill car, 20 episodes) | {plain:.2f} s | {run:.2f} s run + "
+        f"{write:.2f} s to write `{path.name}` ({path.stat().st_size / 1e3:.0f} kB), of which "
+        f"{decisions:.2f} s compute the 60 x 90 decision map (5,400 look-ahead decisions) |\n"
+        f"| bicycle, 30,000 steps of 5 body poses + 5 series + a utility slice | - | "
+        f"{bike_write:.2f} s to write ({bike.stat().st_size / 1e6:.1f} MB) |\n\n"
+        "Capturing the poses during a MuJoCo episode adds one `mj_kinematics` per step "
+        "(`diva.viz.recording.bicycle_poses`).\n")
+
+
+if __name__ == "__main__":
+    main()
