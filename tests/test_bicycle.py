@@ -177,3 +177,11 @@ def test_mirrored_ranker_is_symmetric():
 def test_bad_bicycle_cli_values(args, message, cli_error):
     code, err = cli_error(args)
     assert code == 2 and message in err and "Traceback" not in err
+
+
+def test_default_variant_keeps_randlovs_bicycle_up_for_1000_steps():
+    from diva.balance import default_variant, run_once
+
+    result = run_once(default_variant(model="randlov", steps=1000), seed=0)
+    assert result["success"] and result["steps"] == 1000
+
