@@ -62,6 +62,9 @@ def _add_hill_car_options(parser: argparse.ArgumentParser, defaults: HillCarConf
                         default=defaults.constraints,
                         help=f"which MSS pairs become ranking constraints "
                              f"(default {defaults.constraints})")
+    parser.add_argument("--ranker", choices=("exact", "fast"), default=defaults.ranker,
+                        help="exact kernel RankSVM, or the Nyström + primal FastRankSVM "
+                             "(linear in the number of constraints)")
     parser.add_argument("--rank-pairs", type=_positive_int, default=defaults.n_pairs,
                         help=f"sampled earlier-later pairs (default {defaults.n_pairs})")
     parser.add_argument("--gamma", type=_finite_float, default=defaults.gamma,
@@ -232,6 +235,7 @@ def _hill_car_config(args) -> HillCarConfig:
     return HillCarConfig(friction=args.friction, episodes=args.episodes,
                          mss_length=args.mss_length, constraints=args.constraints,
                          n_pairs=args.rank_pairs, gamma=args.gamma, C=args.C, seed=args.seed,
+                         ranker=args.ranker,
                          method=args.method, pairs=args.pairs, kappa=args.kappa)
 
 
@@ -240,9 +244,11 @@ def _print_human(result: dict, wall: float) -> None:
     kind = "model-based" if config["method"] == "diva" else "model-free"
     print(f"DIVA ({kind}) on {config['task']}, friction {config['friction']}: "
           f"one {config['mss_length']}-state MSS from the goal ({config['behaviour']} action), "
-          f"RankSVM gamma={config['gamma']} C={config['C']} on "
-          f"{result['utility']['constraints']} constraints "
-          f"({result['utility']['support_vectors']} support states)")
+          f"{'RankSVM' if config['ranker'] == 'exact' else 'FastRankSVM'} "
+          f"gamma={config['gamma']} C={config['C']} on "
+          f"{result['utility']['constraints']} constraints"
+          + (f" ({result['utility']['support_vectors']} support states)"
+             if config["ranker"] == "exact" else ""))
     for episode in result["episodes"]:
         outcome = "reached the goal" if episode["success"] else "time limit"
         print(f"  episode seed {episode['seed']:>3}: {episode['steps']:>4} steps, {outcome}")

@@ -12,12 +12,14 @@ import time
 
 from diva import tasks
 from diva.evaluation import evaluate, summarize
+from diva.fast_ranking import FastRankSVM
 from diva.lookahead import GreedyPolicy
 from diva.mss import murphy_sequences
 from diva.qutility import QPolicy, Qutility, sample_transitions
 from diva.ranking import RankSVM
 
 METHODS = ("diva", "diva-mf")
+RANKERS = ("exact", "fast")
 
 
 @dataclasses.dataclass
@@ -29,6 +31,7 @@ class HillCarConfig:
     mss_length: int = 1000  # states in the one MSS
     behaviour: str = "neutral"
     start: str = "target"  # the goal at rest
+    ranker: str = "exact"  # "exact" (RankSVM) or "fast" (FastRankSVM, Nyström + primal)
     constraints: str = "sampled"
     n_pairs: int = 2000
     gamma: float = 1.0  # on states scaled to [0, 1]
@@ -48,6 +51,8 @@ class HillCarConfig:
         """Raises ValueError naming the first bad field."""
         if not isinstance(self.friction, int | float) or math.isnan(self.friction):
             raise ValueError(f"friction must be a number, got {self.friction!r}")
+        if self.ranker not in RANKERS:
+            raise ValueError(f"ranker must be one of {RANKERS}, got {self.ranker!r}")
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
         if not (isinstance(self.kappa, int | float) and 0.0 < self.kappa <= 1.0):
@@ -70,8 +75,9 @@ def learn_hill_car_utility(env, config: HillCarConfig) -> tuple[RankSVM, list]:
     sequences = murphy_sequences(env, n=1, length=config.mss_length,
                                  behaviour=config.behaviour, start=config.start,
                                  seed=config.seed)
-    ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                     n_pairs=config.n_pairs, random_state=config.seed)
+    kind = RankSVM if config.ranker == "exact" else FastRankSVM
+    ranker = kind(gamma=config.gamma, C=config.C, constraints=config.constraints,
+                  n_pairs=config.n_pairs, random_state=config.seed)
     return ranker.fit(sequences), sequences
 
 
@@ -108,7 +114,7 @@ def run_hill_car(config: HillCarConfig, progress: bool = False,
         "summary": summarize(episodes),
         "timings": {"utility_s": t1 - t0, "learn_s": t_policy - t0,
                     "evaluate_s": t2 - t_policy},
-        "utility": {"support_vectors": len(ranker.dual_coef_),
+        "utility": {"support_vectors": len(getattr(ranker, "dual_coef_", ())),
                     "constraints": ranker.n_constraints_},
         **extra,
     }

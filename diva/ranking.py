@@ -181,12 +181,6 @@ class RankSVM(BaseEstimator):
             states = np.concatenate([states, states * signs])
             better = np.concatenate([better, better + n])
             worse = np.concatenate([worse, worse + n])
-        p = len(better)
-        if p > _MAX_EXACT_PAIRS:
-            raise ValueError(
-                f"{p} ranking constraints is too many for the exact kernel RankSVM "
-                f"(max {_MAX_EXACT_PAIRS}, symmetry copies included); use "
-                f"constraints='sampled' with fewer n_pairs")
         if self.scale == "minmax":
             lo, hi = states.min(axis=0), states.max(axis=0)
             span = np.where(hi > lo, hi - lo, 1.0)
@@ -194,7 +188,20 @@ class RankSVM(BaseEstimator):
         else:
             self.scale_offset_ = np.zeros(states.shape[1])
             self.scale_factor_ = np.ones(states.shape[1])
-        z = self._scaled(states)
+        self.n_constraints_ = len(better)
+        self.n_features_in_ = states.shape[1]
+        self._solve(self._scaled(states), better, worse, n)
+        return self
+
+    def _solve(self, z: np.ndarray, better: np.ndarray, worse: np.ndarray, n: int) -> None:
+        """The exact dual solution on scaled states `z` (n original states before any
+        mirroring)."""
+        p = len(better)
+        if p > _MAX_EXACT_PAIRS:
+            raise ValueError(
+                f"{p} ranking constraints is too many for the exact kernel RankSVM "
+                f"(max {_MAX_EXACT_PAIRS}, symmetry copies included); use "
+                f"constraints='sampled' with fewer n_pairs")
         # Only states that appear in a constraint enter the kernel.
         used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)
         z = z[used]
@@ -223,10 +230,7 @@ class RankSVM(BaseEstimator):
         keep = weights != 0.0
         self.support_vectors_ = z[keep]
         self.dual_coef_ = weights[keep]
-        self.n_constraints_ = p
-        self.n_features_in_ = states.shape[1]
         self._prepare()
-        return self
 
     @staticmethod
     def _symmetrize(weights: np.ndarray, used: np.ndarray, n: int) -> np.ndarray:

@@ -1,0 +1,83 @@
+"""A ranking SVM linear in the number of constraints: Nyström features + a primal solver.
+
+The Gaussian kernel is approximated by an explicit Nyström map ``phi`` on `n_components`
+landmark states (Williams & Seeger 2001; `sklearn.kernel_approximation.Nystroem`), and the
+ranking SVM is solved in the primal with the squared hinge loss (Chapelle & Keerthi 2010):
+
+    min_v  1/2 ||v||^2 + C sum_(a, b) max(0, 1 - v . (phi(a) - phi(b)))^2,
+
+with L-BFGS. The pair differences are never formed: with ``u = Phi v`` over the n distinct
+states, the margins are ``u[a] - u[b]`` and the gradient is
+``v - 2 C Phi^T (bincount(a, r) - bincount(b, r))``, so one evaluation costs
+O(n * n_components + pairs) — linear in the number of constraints, which may reach 10^6
+and more. A drop-in for `RankSVM`: the same constraints, scaling and symmetry options, the
+same `decision_function`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize
+from sklearn.exceptions import NotFittedError
+from sklearn.kernel_approximation import Nystroem
+
+from diva.ranking import RankSVM
+
+
+class FastRankSVM(RankSVM):
+    """Approximate Gaussian ranking SVM, linear in the number of constraints.
+
+    Args (beyond `RankSVM`'s):
+      n_components: Nyström landmarks (the rank of the kernel approximation).
+      max_iter: L-BFGS iterations.
+
+    Attributes:
+      feature_map_: the fitted `Nystroem` map on scaled states.
+      coef_: ``(n_components,)`` primal weights; ``U(x) = phi(x) . coef_``.
+      n_iter_: L-BFGS iterations used.
+    """
+
+    def __init__(self, gamma: float = 5.0, C: float = 10.0, constraints: str = "sampled",
+                 n_pairs: int = 2000, scale: str | None = "minmax", random_state=0,
+                 symmetry=None, n_components: int = 300, max_iter: int = 500):
+        super().__init__(gamma=gamma, C=C, constraints=constraints, n_pairs=n_pairs,
+                         scale=scale, random_state=random_state, symmetry=symmetry)
+        self.n_components = n_components
+        self.max_iter = max_iter
+
+    def _solve(self, z: np.ndarray, better: np.ndarray, worse: np.ndarray, n: int) -> None:
+        used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)
+        points = z[used]
+        b, w = inverse[: len(better)], inverse[len(better):]
+        components = min(int(self.n_components), len(points))
+        self.feature_map_ = Nystroem(gamma=self.gamma, n_components=components,
+                                     random_state=self.random_state).fit(points)
+        phi = self.feature_map_.transform(points)
+        count = len(points)
+        c = float(self.C)
+
+        def objective(v):
+            u = phi @ v
+            slack = np.maximum(0.0, 1.0 - (u[b] - u[w]))
+            value = 0.5 * v @ v + c * slack @ slack
+            r = np.bincount(b, slack, minlength=count) - np.bincount(w, slack, minlength=count)
+            return value, v - 2.0 * c * (phi.T @ r)
+
+        result = minimize(objective, np.zeros(phi.shape[1]), jac=True, method="L-BFGS-B",
+                          options={"maxiter": int(self.max_iter), "gtol": 1e-6})
+        self.coef_ = result.x
+        self.n_iter_ = int(result.nit)
+
+    def decision_function(self, states) -> np.ndarray:
+        """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
+        if not hasattr(self, "coef_"):
+            raise NotFittedError("this FastRankSVM is not fitted yet; call fit first")
+        x = np.asarray(states, dtype=float)
+        if x.ndim == 1:
+            return self.decision_function(x[None, :])[0]
+        if x.ndim != 2 or x.shape[1] != self.n_features_in_:
+            raise ValueError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
+        return self.feature_map_.transform(self._scaled(x)) @ self.coef_
+
+    def save(self, path) -> None:  # the Nyström map would need its own format
+        raise NotImplementedError("FastRankSVM cannot be saved yet; use RankSVM.save")

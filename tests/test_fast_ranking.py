@@ -1,0 +1,49 @@
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
+
+import diva
+from diva.fast_ranking import FastRankSVM
+
+
+def kendall_tau(a, b):
+    i, j = np.triu_indices(len(a), k=1)
+    return float(np.mean(np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])))
+
+
+def monotone_sequences(rng, n=4, length=40):
+    sequences = []
+    for _ in range(n):
+        t = np.sort(rng.uniform(0, 1, length))[::-1]
+        sequences.append(np.stack([t, np.sin(3 * t) + 0.05 * rng.normal(size=length)], 1))
+    return sequences
+
+
+def test_orders_a_held_out_monotone_sequence():
+    ranker = FastRankSVM(gamma=2.0, C=10.0, n_pairs=1000, n_components=100)
+    ranker.fit(monotone_sequences(np.random.default_rng(0)))
+    (held_out,) = monotone_sequences(np.random.default_rng(1), n=1, length=60)
+    assert kendall_tau(ranker.decision_function(held_out), held_out[:, 0]) > 0.9
+
+
+def test_matches_the_exact_ranker_on_a_small_problem():
+    sequences = monotone_sequences(np.random.default_rng(2), n=6, length=50)
+    exact = diva.RankSVM(gamma=2.0, C=10.0, n_pairs=1500).fit(sequences)
+    fast = FastRankSVM(gamma=2.0, C=10.0, n_pairs=1500, n_components=200).fit(sequences)
+    probe = np.concatenate(monotone_sequences(np.random.default_rng(3), n=2, length=50))
+    assert kendall_tau(fast.decision_function(probe), exact.decision_function(probe)) > 0.95
+
+
+def test_is_a_drop_in_for_rank_svm():
+    sequences = monotone_sequences(np.random.default_rng(4))
+    a = FastRankSVM(n_pairs=300, n_components=50, random_state=1).fit(sequences)
+    b = clone(a).fit(sequences)
+    probe = np.random.default_rng(5).uniform(size=(7, 2))
+    np.testing.assert_array_equal(a.decision_function(probe), b.decision_function(probe))
+    assert a.decision_function(probe[0]) == pytest.approx(a.decision_function(probe)[0])
+    with pytest.raises(NotFittedError):
+        FastRankSVM().decision_function(probe)
+    # More constraints than the exact ranker's limit are fine.
+    assert FastRankSVM(constraints="all", n_components=50).fit(
+        [np.linspace(0, 1, 300)[::-1, None]]).n_constraints_ == 300 * 299 // 2
