@@ -28,22 +28,28 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=100)
     parser.add_argument("--data-runs", type=int, default=20)
+    parser.add_argument("--models", default="randlov,mujoco",
+                        help="models of the first table; the data tables run on Randløv's "
+                             "only and are skipped unless it is listed")
     args = parser.parse_args()
+    models = [m for m in args.models.split(",") if m]
     out = sys.stdout.write
     header = ("| command | balanced 30,000 steps | median steps | label truthfulness | "
               "MSS states (run 0) | wall s |\n|---|---|---|---|---|---|\n")
     out("# Bicycle: results\n\n")
     out(f"Made by `python benchmarks/bicycle_results.py --runs {args.runs} --data-runs "
-        f"{args.data_runs} > docs/bicycle_results.md` on {platform.machine()} with "
+        f"{args.data_runs} --models {args.models}` on {platform.machine()} with "
         f"{os.cpu_count()} cores. Label truthfulness: the fraction of within-MSS pairs "
         "(earlier, later) in which |tilt| grew.\n\n")
     out(f"## The paper's recipe and the default variant ({args.runs} runs each)\n\n" + header)
-    for model in ("randlov", "mujoco"):
+    for model in models:
         out(row(BicycleConfig(model=model), args.runs,
                 f"diva bicycle --model {model} --recipe paper --runs {args.runs}"))
         out(row(default_variant(model=model), args.runs,
                 f"diva bicycle --model {model} --runs {args.runs}"))
 
+    if "randlov" not in models:
+        return
     out(f"\n## Data needed by the default variant on Randløv's model ({args.data_runs} runs "
         "each; states every 10th step unless said)\n\n" + header)
     for mss in (1, 5, 20):

@@ -42,14 +42,14 @@ def hill_car_rows(out):
         print(f"hill car {friction}: done", file=sys.stderr)
 
 
-def bicycle_rows(out, runs):
+def bicycle_rows(out, runs, models=("randlov", "mujoco")):
     out(f"\n## Bicycle ({runs} runs each, up to 30,000 steps)\n\n"
         "Model-free: 5,000 late-variant transitions `(s, a, s', a', s'')` along random-control "
         "falls from the MSS start region, 5,000 pairs within κ = 1 % of the diameter, "
         "ranked by `U(s'') - U(s)`; the policy `argmax_a Q_U(s, a)` uses no simulator.\n\n"
         "| model | utility | method | balanced | median steps | close pairs |\n"
         "|---|---|---|---|---|---|\n")
-    for model in ("randlov", "mujoco"):
+    for model in models:
         for name, base in (("paper's recipe", BicycleConfig(model=model)),
                            ("default variant", default_variant(model=model))):
             for method in ("diva", "diva-mf"):
@@ -66,14 +66,18 @@ def bicycle_rows(out, runs):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bicycle-runs", type=int, default=10)
+    parser.add_argument("--models", default="randlov,mujoco", help="bicycle models")
+    parser.add_argument("--no-hill-car", action="store_true")
     args = parser.parse_args()
     out = sys.stdout.write
     out("# Model-free DIVA\n\n"
-        f"Made by `python benchmarks/model_free.py --bicycle-runs {args.bicycle_runs} > "
-        "docs/model_free.md`. Proposition 2 agreement: the fraction of states where "
+        f"Made by `python benchmarks/model_free.py --bicycle-runs {args.bicycle_runs}"
+        + (" --no-hill-car" if args.no_hill_car else "") + f" --models {args.models}`. "
+        "Proposition 2 agreement: the fraction of states where "
         "`argmax_a Q_U(s, a)` equals the model-based `argmax_a U(tr(s, a))`.\n\n")
-    hill_car_rows(out)
-    bicycle_rows(out, args.bicycle_runs)
+    if not args.no_hill_car:
+        hill_car_rows(out)
+    bicycle_rows(out, args.bicycle_runs, [m for m in args.models.split(",") if m])
 
 
 if __name__ == "__main__":

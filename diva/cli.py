@@ -8,6 +8,8 @@ import math
 import sys
 import time
 
+import numpy as np
+
 from diva.experiments import HillCarConfig, run_hill_car
 
 _BICYCLE_OPTIONS = ("mss", "length", "stride", "until", "start_angle", "start_rate", "mirror",
@@ -156,12 +158,23 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--jobs", type=int, default=-1, help="parallel runs (-1: all cores)")
     sweep.add_argument("--json", action="store_true", help="print one JSON object")
 
+    oracle = commands.add_parser(
+        "oracle", help="the hill car's optimum by value iteration on the MuJoCo model")
+    oracle.add_argument("--friction", type=_finite_float, default=0.01)
+    oracle.add_argument("--grid", default="341x281", help="positions x speeds")
+    oracle.add_argument("--episodes", type=_positive_int, default=20,
+                        help="seeded valley starts to report the optimal steps from")
+    oracle.add_argument("--seed", type=int, default=0)
+    oracle.add_argument("--json", action="store_true", help="print one JSON object")
+
     report = commands.add_parser("report", help="figures and tables from a sweep database")
     report.add_argument("--db", default="diva-sweeps.sqlite", help="results database")
     report.add_argument("--out", default="report", help="output folder")
     report.add_argument("--figures", action="store_true",
                         help="also recompute Fig. 1 (hill car fields and policies, friction "
                              "0.01) into the output folder")
+    report.add_argument("--oracle", action="store_true",
+                        help="add optimality ratios against the value-iteration oracle")
     report.add_argument("--no-sweep", action="store_true",
                         help="skip the sweep figure (no database needed)")
     return parser
@@ -185,11 +198,44 @@ def _sweep(args) -> int:
     return 0
 
 
+def _oracle(args) -> int:
+    from diva.oracle import optimal_episodes, solve
+
+    try:
+        n_positions, n_speeds = (int(v) for v in args.grid.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--grid must look like 341x281, got {args.grid!r}") from None
+    from diva import tasks
+
+    tasks.load("hill_car", "reach_top", {"friction": args.friction})  # validates it
+    oracle = solve(args.friction, n_positions, n_speeds)
+    episodes = optimal_episodes(oracle, args.friction, args.episodes, args.seed)
+    steps = [e["steps"] for e in episodes]
+    result = {"config": {"task": "hill_car/reach_top", "friction": args.friction,
+                         "grid": [n_positions, n_speeds], "seed": args.seed},
+              "episodes": [{k: e[k] for k in ("seed", "steps", "success")} for e in episodes],
+              "summary": {"success_rate": float(np.mean([e["success"] for e in episodes])),
+                          "mean_steps": float(np.mean(steps)),
+                          "median_steps": float(np.median(steps)),
+                          "iterations": oracle.iterations, "solve_s": oracle.seconds}}
+    if args.json:
+        json.dump(result, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        for e in result["episodes"]:
+            print(f"  start seed {e['seed']:>3}: optimum {e['steps']} steps")
+        print(f"optimal steps from {len(steps)} valley starts at friction {args.friction}: "
+              f"mean {np.mean(steps):.1f}, median {np.median(steps):g} "
+              f"(grid {n_positions} x {n_speeds}, {oracle.iterations} iterations, "
+              f"{oracle.seconds:.1f} s)")
+    return 0
+
+
 def _report(args) -> int:
     from diva.report import write_report
 
     if not args.no_sweep:
-        written = write_report(db=args.db, out=args.out)
+        written = write_report(db=args.db, out=args.out, oracle=args.oracle)
         print(f"wrote {written['figure']} and {written['table']} ({written['runs']} runs)")
     if args.figures:
         from diva.figures import hill_car_figure
@@ -298,6 +344,8 @@ def main(argv=None) -> int:
             return _sweep(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "oracle":
+            return _oracle(args)
     except (ValueError, TypeError) as error:
         print(f"diva: error: {error}", file=sys.stderr)
         return 2

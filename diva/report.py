@@ -77,8 +77,37 @@ def markdown_table(stats: dict) -> str:
     return head + "".join(lines)
 
 
-def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction") -> dict:
-    """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out`."""
+def optimality_table(rows: list[dict], grid=(341, 281)) -> str:
+    """Mean optimality ratio (steps / the oracle's optimal steps from the run's start) per
+    method and friction, over the runs that reached the goal."""
+    from diva.oracle import optimal_episodes, solve
+
+    labels = sorted({series_label(r) for r in rows})
+    frictions = sorted({r["friction"] for r in rows})
+    lines = ["| friction | optimal steps (mean) | " + " | ".join(labels) + " |\n",
+             "|---" * (2 + len(labels)) + "|\n"]
+    for f in frictions:
+        seeds = sorted({r["seed"] for r in rows if r["friction"] == f})
+        optimum = {e["seed"]: e for e in optimal_episodes(solve(f, *grid), f,
+                                                          episodes=max(seeds) + 1)}
+        reached = [optimum[s]["steps"] for s in seeds if optimum[s]["success"]]
+        if not reached:
+            lines.append(f"| {f:g} | unreachable | " + " | ".join("-" for _ in labels) + " |\n")
+            continue
+        cells = []
+        for label in labels:
+            ratios = [r["steps"] / optimum[r["seed"]]["steps"] for r in rows
+                      if r["friction"] == f and series_label(r) == label and r["success"]
+                      and optimum[r["seed"]]["success"]]
+            cells.append(f"{np.mean(ratios):.2f} ({len(ratios)})" if ratios else "-")
+        lines.append(f"| {f:g} | {np.mean(reached):.1f} | " + " | ".join(cells) + " |\n")
+    return "".join(lines)
+
+
+def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
+                 oracle: bool = False) -> dict:
+    """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out` (with `oracle`,
+    also the optimality ratios against the value-iteration oracle)."""
     from diva.viz import figures
 
     path = Path(db)
@@ -95,10 +124,14 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction") -> dict:
     out = Path(out)
     figure = figures.friction_sweep(stats, out / "fig2_friction.png")
     table = out / "fig2_friction.md"
+    command = f"diva report --db {db} --out {out}" + (" --oracle" if oracle else "")
     table.parent.mkdir(parents=True, exist_ok=True)
     table.write_text(
         "# Friction sweep (Fig. 2)\n\n"
-        f"Made by `diva report --db {db} --out {out}` from {len(rows)} runs. Steps to the "
+        f"Made by `{command}` from {len(rows)} runs. Steps to the "
         "goal per run; a failed run counts as the time limit (1,000 steps). Two-sided "
-        "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats))
+        "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats)
+        + ("\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from the "
+           "same start (`diva.oracle`, grid 341 x 281), mean over the runs that reached the "
+           "goal (their count in brackets).\n\n" + optimality_table(rows) if oracle else ""))
     return {"figure": str(figure), "table": str(table), "runs": len(rows)}

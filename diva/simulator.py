@@ -36,31 +36,7 @@ class Simulator(Protocol):
         """Makes the state saved in `buffer` current again."""
 
     def step(self, action: int, repeat: int = 1) -> None:
-        if self.through_task:
-            for _ in range(repeat):  # the task acts once per control step (e.g. new noise)
-                self.task.before_step(self.controls[action], self.physics)
-                self._advance(self.n_sub_steps)
-        else:
-            self._data.ctrl[:] = self.controls[action]
-            self._advance(self.n_sub_steps * repeat)
-
-    def _advance(self, n: int) -> None:
-        data = self._data
-        time = data.time
-        mujoco.mj_step(self._model, data, n)
-        # On an unstable state MuJoCo warns, resets the data (time -> 0) and carries on.
-        # Time not advancing by n steps shows that cheaply; from t < dt a reset would not
-        # show in the time, so the warning counters are read there.
-        if abs(data.time - time - n * self._dt) > 0.5 * self._dt or time < self._dt:
-            self._check_warnings()
-
-    def _check_warnings(self) -> None:
-        counts = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
-        if counts != self._warnings:
-            self._warnings = counts
-            raise PhysicsDivergenceError(
-                "MuJoCo reported an unstable simulation (NaN or huge qpos, qvel or qacc) and "
-                f"reset the data (now t = {self._data.time:.4f} s)")
+        """Applies action `action` for `repeat` control steps."""
 
     def state_vector(self) -> np.ndarray:
         """The state vector of the current state (raises on NaN)."""
@@ -135,15 +111,31 @@ class MuJoCoSimulator:
             mujoco.mj_forward(self._model, self._data)
 
     def step(self, action: int, repeat: int = 1) -> None:
+        if self.through_task:
+            for _ in range(repeat):  # the task acts once per control step (e.g. new noise)
+                self.task.before_step(self.controls[action], self.physics)
+                self._advance(self.n_sub_steps)
+        else:
+            self._data.ctrl[:] = self.controls[action]
+            self._advance(self.n_sub_steps * repeat)
+
+    def _advance(self, n: int) -> None:
         data = self._data
-        data.ctrl[:] = self.controls[action]
-        warning = data.warning
-        before = [warning[kind].number for kind in _INSTABILITY]
-        mujoco.mj_step(self._model, data, self.n_sub_steps * repeat)
-        if [warning[kind].number for kind in _INSTABILITY] != before:
+        time = data.time
+        mujoco.mj_step(self._model, data, n)
+        # On an unstable state MuJoCo warns, resets the data (time -> 0) and carries on.
+        # Time not advancing by n steps shows that cheaply; from t < dt a reset would not
+        # show in the time, so the warning counters are read there.
+        if abs(data.time - time - n * self._dt) > 0.5 * self._dt or time < self._dt:
+            self._check_warnings()
+
+    def _check_warnings(self) -> None:
+        counts = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
+        if counts != self._warnings:
+            self._warnings = counts
             raise PhysicsDivergenceError(
-                f"MuJoCo reported an unstable simulation (NaN/huge qpos, qvel or qacc) at "
-                f"t = {data.time:.4f} s")
+                "MuJoCo reported an unstable simulation (NaN or huge qpos, qvel or qacc) and "
+                f"reset the data (now t = {self._data.time:.4f} s)")
 
     def state_vector(self) -> np.ndarray:
         if self._fast_state:

@@ -185,3 +185,15 @@ def test_default_variant_keeps_randlovs_bicycle_up_for_1000_steps():
     result = run_once(default_variant(model="randlov", steps=1000), seed=0)
     assert result["success"] and result["steps"] == 1000
 
+
+
+def test_mss_go_through_the_task_so_its_noise_applies():
+    """MSS on the MuJoCo bicycle are real episodes: the rider's noise on d changes them."""
+    def sequences(noise):
+        env = tasks.load("bicycle", "balance", {"random": 0, "noise": noise})
+        return diva.murphy_sequences(env, n=1, length=30, behaviour="nothing",
+                                     start=np.array([0.0, 0.01, 0.0, 0.0]), seed=0)[0]
+
+    quiet, noisy = sequences(0.0), sequences(0.02)
+    assert not np.allclose(quiet, noisy)
+    np.testing.assert_array_equal(noisy, sequences(0.02))  # seeded

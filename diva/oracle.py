@@ -1,0 +1,140 @@
+"""An optimal-control oracle for the hill car: value iteration on the MuJoCo model itself.
+
+The (position, speed) box left of the goal is gridded; from every grid state each of the 3
+actions is simulated for one control step by `mujoco.rollout` (all states in one batch,
+over every core), exactly as the task steps. V*(s), the minimum number of control steps to
+the goal, solves ``V(s) = min_a [1 + V(s'_a)]`` with ``V = 0`` past the goal and V between
+grid states interpolated bilinearly; it is iterated to a fixed point and capped at the
+1,000-step time limit (a state with V = 1,000 does not reach the goal in time). The
+oracle's policy, ``argmin_a [1 + V*(tr(s, a))]`` on the true model, gives the optimal
+steps from a start.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from diva import tasks
+from diva.evaluation import evaluate
+from diva.lookahead import GreedyPolicy
+
+TIME_LIMIT = 1000  # control steps
+
+
+@dataclasses.dataclass
+class Oracle:
+    """V* on a grid: ``values[j, i]`` at ``speeds[j]``, ``positions[i]`` (steps to go)."""
+
+    positions: np.ndarray
+    speeds: np.ndarray
+    values: np.ndarray
+    goal: float
+    iterations: int
+    seconds: float
+
+    def value(self, states) -> np.ndarray:
+        """V* at arbitrary states (bilinear; 0 past the goal; clipped to the grid box)."""
+        states = np.atleast_2d(np.asarray(states, dtype=float))
+        index, weight = _bilinear(self.positions, self.speeds, states)
+        v = (self.values.ravel()[index] * weight).sum(axis=1)
+        return np.where(states[:, 0] >= self.goal, 0.0, v)
+
+    def utility(self, states) -> np.ndarray:
+        """-V*: a utility for `GreedyPolicy` (higher is better)."""
+        return -self.value(states)
+
+
+def _bilinear(positions, speeds, states):
+    fx = (states[:, 0] - positions[0]) / (positions[1] - positions[0])
+    fv = (states[:, 1] - speeds[0]) / (speeds[1] - speeds[0])
+    fx = np.clip(fx, 0.0, len(positions) - 1 - 1e-9)
+    fv = np.clip(fv, 0.0, len(speeds) - 1 - 1e-9)
+    i, j = np.floor(fx).astype(int), np.floor(fv).astype(int)
+    wx, wv = fx - i, fv - j
+    nx = len(positions)
+    index = np.stack([j * nx + i, j * nx + i + 1, (j + 1) * nx + i, (j + 1) * nx + i + 1], 1)
+    weight = np.stack([(1 - wx) * (1 - wv), wx * (1 - wv), (1 - wx) * wv, wx * wv], 1)
+    return index, weight
+
+
+def solve(friction: float, n_positions: int = 171, n_speeds: int = 141,
+          max_iter: int = 5000, threads: int | None = None) -> Oracle:
+    """Value iteration for the hill car at `friction` on an n_positions x n_speeds grid."""
+    if n_positions < 3 or n_speeds < 3:
+        raise ValueError(f"grid must be at least 3 x 3, got {n_positions} x {n_speeds}")
+    start = time.perf_counter()
+    env = tasks.load("hill_car", "reach_top", {"friction": friction})
+    env.reset()
+    task = env.task
+    low, high = task.state_bounds()
+    positions = np.linspace(low[0], task.goal_position, n_positions)
+    speeds = np.linspace(low[1], high[1], n_speeds)
+    grid_x, grid_v = (a.ravel() for a in np.meshgrid(positions, speeds))
+    next_states = _one_step(env, grid_x, grid_v, threads)  # (3, n, 2)
+    n = len(grid_x)
+    done = next_states[:, :, 0] >= task.goal_position  # reached the goal in this step
+    index, weight = _bilinear(positions, speeds, next_states.reshape(-1, 2))
+    index, weight = index.reshape(3, n, 4), weight.reshape(3, n, 4)
+    values = np.zeros(n)
+    iteration = 0
+    while iteration < max_iter:
+        iteration += 1
+        follow = (values[index] * weight).sum(axis=2)  # (3, n)
+        new = np.minimum(1.0 + np.where(done, 0.0, follow).min(axis=0), TIME_LIMIT)
+        converged = np.max(np.abs(new - values)) < 1e-9
+        values = new
+        if converged:
+            break
+    return Oracle(positions, speeds, values.reshape(n_speeds, n_positions),
+                  float(task.goal_position), iteration, time.perf_counter() - start)
+
+
+def _one_step(env, x: np.ndarray, v: np.ndarray, threads: int | None) -> np.ndarray:
+    """(position, speed) after one control step of each action from each state."""
+    physics = env.physics
+    model = physics.model.ptr
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    size = mujoco.mj_stateSize(model, spec)
+    # FULLPHYSICS layout for this model: time, qpos (x, z), qvel (dx, dz).
+    initial = np.zeros((len(x), size))
+    initial[:, 1] = x
+    initial[:, 2] = physics.track_height(x)
+    initial[:, 3] = v
+    initial[:, 4] = physics.track_slope(x) * v
+    n_sub_steps = round(env.control_timestep() / model.opt.timestep)
+    data = [mujoco.MjData(model) for _ in range(threads or os.cpu_count() or 1)]
+    out = np.empty((3, len(x), 2))
+    for action, control in enumerate(env.task.actions.values()):
+        controls = np.broadcast_to(control, (len(x), n_sub_steps, len(control))).copy()
+        state, _ = rollout.rollout(model, data, initial, controls, nstep=n_sub_steps)
+        out[action, :, 0] = state[:, -1, 1]
+        out[action, :, 1] = state[:, -1, 3]
+    return out
+
+
+def optimal_episodes(oracle: Oracle, friction: float, episodes: int = 20,
+                     seed: int = 0) -> list[dict]:
+    """The oracle's greedy policy from the task's seeded valley starts (seeds as
+    `diva.evaluate`: seed, seed + 1, ...)."""
+    env = tasks.load("hill_car", "reach_top", {"friction": friction})
+    goal = oracle.goal
+
+    def utility(states):
+        # Reaching the goal in the look-ahead step beats everything.
+        return np.where(states[:, 0] >= goal, 1.0, oracle.utility(states))
+
+    return evaluate(env, GreedyPolicy(env, utility), episodes=episodes, seed=seed,
+                    record=True)
+
+
+def kendall_tau(a, b) -> float:
+    """Kendall's τ-a between two score vectors."""
+    from scipy.stats import kendalltau
+
+    return float(kendalltau(a, b).statistic)
