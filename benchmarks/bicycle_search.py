@@ -50,6 +50,14 @@ STAGES = {
         dict(model="mujoco", stride=10, mirror=True, depth=2, hold=5),
         dict(model="mujoco", stride=10, mirror=True, depth=1, hold=5, mss=100),
         dict(model="mujoco", stride=10, mirror=True, depth=1, hold=10, mss=100, gamma=3.0)],
+    # 6: MuJoCo, the one setting of stage 5 in which a run lasted its 1,000 steps, longer.
+    6: [dict(model="mujoco", stride=10, mirror=True, depth=2, hold=5)],
+    # 7: MuJoCo, the best of stage 3 (falls every 10th state, mirror, C 100, depth 1 with
+    # each action held 5 steps) at the full 30,000 steps, and two neighbours.
+    7: [dict(model="mujoco", until="fall", length=1000, stride=10, mirror=True,
+             constraints="sampled", n_pairs=2500, depth=1, hold=5, C=100.0, gamma=gamma,
+             mss=mss)
+        for gamma, mss in ((30.0, 20), (10.0, 20), (30.0, 60))],
 }
 
 
