@@ -1,25 +1,11 @@
 import numpy as np
 import pytest
+from helpers import kendall_tau, monotone_sequences
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
 import diva
 from diva.ranking import sequence_pairs
-
-
-def kendall_tau(a, b):
-    a, b = np.asarray(a), np.asarray(b)
-    i, j = np.triu_indices(len(a), k=1)
-    return float(np.mean(np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])))
-
-
-def monotone_sequences(rng, n=4, length=40):
-    """States on a 2-D curve whose value (the first coordinate) decreases."""
-    sequences = []
-    for _ in range(n):
-        t = np.sort(rng.uniform(0, 1, length))[::-1]
-        sequences.append(np.stack([t, np.sin(3 * t) + 0.05 * rng.normal(size=length)], 1))
-    return sequences
 
 
 def test_orders_a_held_out_monotone_sequence():
