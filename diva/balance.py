@@ -207,6 +207,9 @@ def record_run(config: BicycleConfig, seed: int, path) -> str:
     from diva.viz.recording import bicycle_poses, record_bicycle, record_states
 
     config.validate()
+    if config.method != "diva":
+        raise ValueError("--rrd records model-based bicycle runs only (method 'diva'), "
+                         f"got method {config.method!r}")
     rng = np.random.default_rng(seed)
     env = tasks.load("bicycle", "balance", {"random": seed, "actions": config.actions,
                                             "time_limit": (config.steps + 0.5) * 0.01})

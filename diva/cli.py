@@ -252,6 +252,8 @@ def _bicycle(args) -> int:
                if getattr(args, name) is not None}
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()
+    if args.rrd is not None and config.method != "diva":
+        raise ValueError("--rrd records model-based bicycle runs only (--method diva)")
     print(f"diva: bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} "
           "steps ...", file=sys.stderr)
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
