@@ -17,6 +17,7 @@ from tqdm.auto import tqdm
 
 from diva import tasks
 from diva.evaluation import evaluate
+from diva.fast_ranking import FastRankSVM
 from diva.lookahead import GreedyPolicy, LookAhead
 from diva.mss import behaviour_index, murphy_sequences, set_start, simulate_sequences
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
@@ -42,6 +43,7 @@ class BicycleConfig:
     mirror: bool = False  # symmetry augmentation s -> -s in the ranker
     constraints: str = "all"  # within-sequence pairs: "all", "consecutive", "sampled"
     n_pairs: int = 2000  # for constraints="sampled"
+    ranker: str = "exact"  # "exact" (RankSVM) or "fast" (FastRankSVM)
     gamma: float = 10.0  # kernel width on states scaled to [0, 1]
     C: float = 1.0
     depth: int = 2  # look-ahead depth
@@ -64,6 +66,8 @@ class BicycleConfig:
             raise ValueError(f"method must be 'diva' or 'diva-mf', got {self.method!r}")
         if not (isinstance(self.kappa, int | float) and 0.0 < self.kappa <= 1.0):
             raise ValueError(f"kappa must be in (0, 1], got {self.kappa!r}")
+        if self.ranker not in ("exact", "fast"):
+            raise ValueError(f"ranker must be 'exact' or 'fast', got {self.ranker!r}")
         if self.until not in ("length", "fall"):
             raise ValueError(f"until must be 'length' or 'fall', got {self.until!r}")
         for name in ("mss", "length", "stride", "n_pairs", "depth", "hold", "steps",
@@ -165,6 +169,14 @@ def _qutility(config: BicycleConfig, ranker, rng: np.random.Generator, env=None)
     return qutility.fit(transitions, ranker)
 
 
+def make_ranker(config: BicycleConfig, seed: int):
+    """The (unfitted) ranker of `config`: exact RankSVM or the linear-time FastRankSVM."""
+    kind = RankSVM if config.ranker == "exact" else FastRankSVM
+    symmetry = RandlovBicycle.symmetry if config.mirror else None
+    return kind(gamma=config.gamma, C=config.C, constraints=config.constraints,
+                n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
+
+
 def run_once(config: BicycleConfig, seed: int) -> dict:
     """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright."""
     config.validate()
@@ -177,9 +189,7 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
             # A hair over the limit so that float rounding cannot cut the last step.
             "time_limit": (config.steps + 0.5) * 0.01})
     sequences = _sequences(config, rng, env)
-    symmetry = RandlovBicycle.symmetry if config.mirror else None
-    ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                     n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
+    ranker = make_ranker(config, seed)
     ranker.fit(sequences)
     qutility = _qutility(config, ranker, rng, env) if config.method == "diva-mf" else None
     t1 = time.perf_counter()
@@ -194,10 +204,10 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
         success = steps >= config.steps
     t2 = time.perf_counter()
     extra = {} if qutility is None else {"pair_sampling": qutility.pair_stats_}
+    extra["support_vectors"] = len(getattr(ranker, "dual_coef_", ()))
     return {"seed": int(seed), "steps": int(steps), "success": bool(success), **extra,
             "mss_states": int(sum(len(s) for s in sequences)),
             "label_truthfulness": label_truthfulness(sequences),
-            "support_vectors": len(ranker.dual_coef_),
             "learn_s": t1 - t0, "balance_s": t2 - t1}
 
 
@@ -214,9 +224,7 @@ def record_run(config: BicycleConfig, seed: int, path) -> str:
     env = tasks.load("bicycle", "balance", {"random": seed, "actions": config.actions,
                                             "time_limit": (config.steps + 0.5) * 0.01})
     sequences = _sequences(config, rng, env if config.model == "mujoco" else None)
-    symmetry = RandlovBicycle.symmetry if config.mirror else None
-    ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                     n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
+    ranker = make_ranker(config, seed)
     ranker.fit(sequences)
     meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
     if config.model == "mujoco":

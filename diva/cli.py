@@ -14,7 +14,7 @@ from diva.experiments import HillCarConfig, run_hill_car
 
 _BICYCLE_OPTIONS = ("mss", "length", "stride", "until", "start_angle", "start_rate", "mirror",
                     "constraints", "n_pairs", "gamma", "C", "depth", "hold", "actions", "steps",
-                    "method", "pairs", "kappa")
+                    "method", "pairs", "kappa", "ranker")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -128,6 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="symmetry augmentation s -> -s in the ranker")
     bike.add_argument("--constraints", choices=("all", "consecutive", "sampled"))
     bike.add_argument("--rank-pairs", dest="n_pairs", type=_positive_int)
+    bike.add_argument("--ranker", choices=("exact", "fast"),
+                      help="exact kernel RankSVM (default) or the linear-time FastRankSVM")
     bike.add_argument("--gamma", type=_finite_float)
     bike.add_argument("--C", type=_finite_float)
     bike.add_argument("--depth", type=_positive_int, help="look-ahead depth")

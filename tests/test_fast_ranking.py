@@ -35,3 +35,10 @@ def test_is_a_drop_in_for_rank_svm():
     # More constraints than the exact ranker's limit are fine.
     assert FastRankSVM(constraints="all", n_components=50).fit(
         [np.linspace(0, 1, 300)[::-1, None]]).n_constraints_ == 300 * 299 // 2
+
+
+def test_fast_ranker_drives_the_bicycle_variant():
+    from diva.balance import default_variant, run_once
+
+    result = run_once(default_variant(model="randlov", ranker="fast", steps=500), seed=0)
+    assert result["success"]
