@@ -18,8 +18,7 @@ import numpy as np
 
 import diva
 from diva import tasks
-from diva.balance import _sequences, default_variant
-from diva.tasks.randlov import RandlovBicycle
+from diva.balance import _sequences, default_variant, make_ranker
 
 
 def main():
@@ -28,9 +27,7 @@ def main():
     args = parser.parse_args()
     config = default_variant()
     env = tasks.load("bicycle", "balance", {"random": 0, "time_limit": 1e9})
-    ranker = diva.RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                          symmetry=RandlovBicycle.symmetry)
-    ranker.fit(_sequences(config, np.random.default_rng(0), env))
+    ranker = make_ranker(config, 0).fit(_sequences(config, np.random.default_rng(0), env))
     policy = diva.GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
     _, controls = diva.action_table(env)
     time_step = env.reset()

@@ -23,6 +23,7 @@ from diva.mss import behaviour_index, murphy_sequences, set_start, simulate_sequ
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
 from diva.ranking import RankSVM
 from diva.simulator import MuJoCoSimulator
+from diva.tasks.randlov import DT as RANDLOV_DT
 from diva.tasks.randlov import RandlovBicycle
 
 MODELS = ("mujoco", "randlov")
@@ -125,20 +126,26 @@ def _sequences(config: BicycleConfig, rng: np.random.Generator, env=None):
                               stride=config.stride, terminated=terminated, step=bike.act)
 
 
-def _balance_randlov(config: BicycleConfig, ranker, seed: int, qutility=None) -> int:
+def _randlov_episode(config: BicycleConfig, ranker, seed: int,
+                     qutility=None) -> tuple[np.ndarray, np.ndarray]:
+    """One balance episode on Randløv's model from upright, until the fall or
+    `config.steps`: the states (the start included) and the actions."""
     real = RandlovBicycle(config.actions, seed=seed)
     planner = RandlovBicycle(config.actions, noise=0.0)
     lookahead = LookAhead(planner, ranker, depth=config.depth, hold=config.hold)
-    for step in range(config.steps):
+    states, actions = [real.state_vector()], []
+    for _ in range(config.steps):
         if qutility is not None:  # model-free: no simulator at decision time
             action = int(qutility.best_actions(real.state[None, :])[0])
         else:
             planner.state[:] = real.state
             action = lookahead.best_action()
+        actions.append(action)
         real.act(action)
+        states.append(real.state_vector())
         if real.fallen():
-            return step + 1
-    return config.steps
+            break
+    return np.array(states), np.array(actions, dtype=int)
 
 
 def _qutility(config: BicycleConfig, ranker, rng: np.random.Generator, env=None):
@@ -177,11 +184,10 @@ def make_ranker(config: BicycleConfig, seed: int):
                 n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
 
 
-def run_once(config: BicycleConfig, seed: int) -> dict:
-    """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright."""
-    config.validate()
+def _learn(config: BicycleConfig, seed: int):
+    """The environment (MuJoCo model only, else None), the run's RNG after sampling, the
+    MSS and the ranker fitted to them: everything run `seed` learns from."""
     rng = np.random.default_rng(seed)
-    t0 = time.perf_counter()
     env = None
     if config.model == "mujoco":
         env = tasks.load("bicycle", "balance", {
@@ -189,8 +195,15 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
             # A hair over the limit so that float rounding cannot cut the last step.
             "time_limit": (config.steps + 0.5) * 0.01})
     sequences = _sequences(config, rng, env)
-    ranker = make_ranker(config, seed)
-    ranker.fit(sequences)
+    ranker = make_ranker(config, seed).fit(sequences)
+    return env, rng, sequences, ranker
+
+
+def run_once(config: BicycleConfig, seed: int) -> dict:
+    """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright."""
+    config.validate()
+    t0 = time.perf_counter()
+    env, rng, sequences, ranker = _learn(config, seed)
     qutility = _qutility(config, ranker, rng, env) if config.method == "diva-mf" else None
     t1 = time.perf_counter()
     if config.model == "mujoco":
@@ -200,7 +213,8 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
         steps = min(episode["steps"], config.steps)
         success = episode["success"] and steps >= config.steps
     else:
-        steps = _balance_randlov(config, ranker, seed, qutility)
+        _, actions = _randlov_episode(config, ranker, seed, qutility)
+        steps = len(actions)
         success = steps >= config.steps
     t2 = time.perf_counter()
     extra = {} if qutility is None else {"pair_sampling": qutility.pair_stats_}
@@ -220,37 +234,16 @@ def record_run(config: BicycleConfig, seed: int, path) -> str:
     if config.method != "diva":
         raise ValueError("--rrd records model-based bicycle runs only (method 'diva'), "
                          f"got method {config.method!r}")
-    rng = np.random.default_rng(seed)
-    env = tasks.load("bicycle", "balance", {"random": seed, "actions": config.actions,
-                                            "time_limit": (config.steps + 0.5) * 0.01})
-    sequences = _sequences(config, rng, env if config.model == "mujoco" else None)
-    ranker = make_ranker(config, seed)
-    ranker.fit(sequences)
+    env, _, _, ranker = _learn(config, seed)
     meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
     if config.model == "mujoco":
         policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
         poses, states, actions = bicycle_poses(env, policy, config.steps, seed=seed)
         return str(record_bicycle(path, env, poses, states, actions,
                                   ranker.decision_function, meta))
-    real = RandlovBicycle(config.actions, seed=seed)
-    planner = RandlovBicycle(config.actions, noise=0.0)
-    lookahead = LookAhead(planner, ranker, depth=config.depth, hold=config.hold)
-    states, actions = [real.state_vector()], []
-    for _ in range(config.steps):
-        planner.state[:] = real.state
-        actions.append(lookahead.best_action())
-        real.act(actions[-1])
-        states.append(real.state_vector())
-        if real.fallen():
-            break
-    return str(record_states(path, np.array(states), np.array(actions), _dt(),
-                             ranker.decision_function, meta))
-
-
-def _dt() -> float:
-    from diva.tasks.randlov import DT
-
-    return DT
+    states, actions = _randlov_episode(config, ranker, seed)
+    return str(record_states(path, states, actions, RANDLOV_DT, ranker.decision_function,
+                             meta))
 
 
 def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,

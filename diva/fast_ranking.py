@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import minimize
-from sklearn.exceptions import NotFittedError
 from sklearn.kernel_approximation import Nystroem
 
 from diva.ranking import RankSVM
@@ -70,13 +69,9 @@ class FastRankSVM(RankSVM):
 
     def decision_function(self, states) -> np.ndarray:
         """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
-        if not hasattr(self, "coef_"):
-            raise NotFittedError("this FastRankSVM is not fitted yet; call fit first")
-        x = np.asarray(states, dtype=float)
+        x = self._checked_states(states, "coef_")
         if x.ndim == 1:
             return self.decision_function(x[None, :])[0]
-        if x.ndim != 2 or x.shape[1] != self.n_features_in_:
-            raise ValueError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
         return self.feature_map_.transform(self._scaled(x)) @ self.coef_
 
     def save(self, path) -> None:  # the Nyström map would need its own format

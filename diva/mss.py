@@ -16,7 +16,8 @@ from diva.actions import action_table
 from diva.simulator import MuJoCoSimulator
 
 
-def _check_positive_int(name: str, value, minimum: int) -> int:
+def check_positive_int(name: str, value, minimum: int = 1) -> int:
+    """`value` as an int, or ValueError naming `name` unless it is an integer >= minimum."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
@@ -115,9 +116,9 @@ def simulate_sequences(sim, reset: Callable, n: int, length: int, action: int | 
     (or uniformly random actions if None) is applied with ``step(action)`` (default
     ``sim.step``), recording every `stride`-th state until `length` states or
     ``terminated()``."""
-    n = _check_positive_int("n", n, 1)
-    length = _check_positive_int("length", length, 2)
-    stride = _check_positive_int("stride", stride, 1)
+    n = check_positive_int("n", n, 1)
+    length = check_positive_int("length", length, 2)
+    stride = check_positive_int("stride", stride, 1)
     step = sim.step if step is None else step
     sequences = []
     for _ in range(n):

@@ -32,7 +32,7 @@ from sklearn.exceptions import NotFittedError
 
 from diva.actions import action_table, state_vector
 from diva.lookahead import as_utility
-from diva.mss import set_start
+from diva.mss import check_positive_int, set_start
 from diva.ranking import RankSVM
 from diva.simulator import MuJoCoSimulator
 
@@ -57,12 +57,6 @@ class Transitions:
         return self.next_states if self.final_states is None else self.final_states
 
 
-def _check_count(name: str, value, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 def sample_transitions(env, n: int, start="random", late: bool = False,
                        seed: int | np.random.Generator | None = 0) -> Transitions:
     """`n` transitions of uniformly random actions from `start` states (``"random"``: the
@@ -82,7 +76,7 @@ def transitions_from_simulator(sim, reset, n: int, late: bool = False, step=None
                                seed: int | np.random.Generator | None = 0) -> Transitions:
     """`n` transitions on any `Simulator`: ``reset(rng)`` sets a start state, then uniformly
     random actions are applied with ``step(action)`` (default ``sim.step``)."""
-    n = _check_count("n", n)
+    n = check_positive_int("n", n)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     step = sim.step if step is None else step
     columns: dict[str, list] = {k: [] for k in ("s", "a", "s1", "a1", "s2")}
@@ -110,7 +104,7 @@ def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
     at ``reset(rng)`` and goes on until ``terminated()`` (e.g. a fall) or `max_length`
     steps; every step ``s_t -> s_t+1`` (late: ``-> s_t+2``, the next random action) is one
     transition. Suits tasks whose random states would rarely be κ-close (the bicycle)."""
-    n = _check_count("n", n)
+    n = check_positive_int("n", n)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     step = sim.step if step is None else step
     states, actions = [], []
@@ -148,7 +142,7 @@ def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
     would reject ~10^6 draws per pair). Returns ``(i, j, stats)``; `stats` counts the
     candidate pairs and the rejected (too far) ones.
     """
-    n_pairs = _check_count("n_pairs", n_pairs)
+    n_pairs = check_positive_int("n_pairs", n_pairs)
     if not (isinstance(kappa, int | float) and 0.0 < kappa <= 1.0):
         raise ValueError(f"kappa must be a number in (0, 1], got {kappa!r}")
     z = np.asarray(states, dtype=float) if scale is None else scale(np.asarray(states, float))
@@ -235,7 +229,7 @@ class Qutility(BaseEstimator):
     def fit(self, transitions: Transitions, utility) -> Qutility:
         """Ranks κ-close transition pairs by the gain of `utility` (a fitted RankSVM, whose
         state scaling also measures closeness, or any batch utility)."""
-        _check_count("n_actions", self.n_actions)
+        check_positive_int("n_actions", self.n_actions)
         if len(transitions) < 2:
             raise ValueError(f"need at least 2 transitions, got {len(transitions)}")
         actions = np.asarray(transitions.actions)

@@ -248,13 +248,9 @@ class RankSVM(BaseEstimator):
     # -- the utility ---------------------------------------------------------------------
     def decision_function(self, states) -> np.ndarray:
         """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
-        if not hasattr(self, "dual_coef_"):
-            raise NotFittedError("this RankSVM is not fitted yet; call fit or fit_pairs first")
-        x = np.asarray(states, dtype=float)
+        x = self._checked_states(states, "dual_coef_")
         if x.ndim == 1:
             return self.decision_function(x[None, :])[0]
-        if x.ndim != 2 or x.shape[1] != self.n_features_in_:
-            raise ValueError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
         # The hot path of every look-ahead decision: few numpy calls on small arrays.
         z = x * self.scale_factor_ - self._offset_scaled
         sq = (z * z).sum(axis=1)[:, None] + self._sv_sq - 2.0 * (z @ self._sv_t)
@@ -262,6 +258,17 @@ class RankSVM(BaseEstimator):
         sq *= -self.gamma
         np.exp(sq, out=sq)
         return sq @ self.dual_coef_
+
+    def _checked_states(self, states, fitted: str) -> np.ndarray:
+        """`states` as float, one state (d,) or a batch (n, d) of the fitted width; raises
+        NotFittedError before `fit` (learned attribute `fitted` missing)."""
+        if not hasattr(self, fitted):
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet; call fit or fit_pairs first")
+        x = np.asarray(states, dtype=float)
+        if x.ndim not in (1, 2) or x.shape[-1] != self.n_features_in_:
+            raise ValueError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
+        return x
 
     def _scaled(self, states: np.ndarray) -> np.ndarray:
         return (states - self.scale_offset_) * self.scale_factor_
