@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from diva.balance import _sequences, default_variant
 from diva.lookahead import LookAhead
 from diva.ranking import RankSVM
+from diva.study.bicycle import default_variant, sample_sequences
 from diva.tasks.randlov import DT, RandlovBicycle
 from diva.viz import figures
 
@@ -37,7 +37,7 @@ def main():
     config = default_variant(model="randlov")
     rng = np.random.default_rng(0)
     ranker = RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                     symmetry=RandlovBicycle.symmetry).fit(_sequences(config, rng))
+                     symmetry=RandlovBicycle.symmetry).fit(sample_sequences(config, rng))
     real, planner = RandlovBicycle(seed=0), RandlovBicycle(noise=0.0)
     lookahead = LookAhead(planner, ranker, depth=config.depth)
     states = [real.state_vector()]

@@ -11,9 +11,9 @@ import sys
 
 import numpy as np
 
-from diva.balance import _qutility, _sequences, _start_sampler, default_variant
 from diva.lookahead import LookAhead
 from diva.ranking import RankSVM
+from diva.study.bicycle import default_variant, fit_qutility, sample_sequences, start_sampler
 from diva.tasks.randlov import RandlovBicycle
 
 
@@ -22,10 +22,10 @@ def main():
     base = default_variant(model="randlov", method="diva-mf")
     rng = np.random.default_rng(0)
     ranker = RankSVM(gamma=base.gamma, C=base.C, constraints=base.constraints,
-                     symmetry=RandlovBicycle.symmetry).fit(_sequences(base, rng))
+                     symmetry=RandlovBicycle.symmetry).fit(sample_sequences(base, rng))
     planner = RandlovBicycle(noise=0.0)
     lookahead = LookAhead(planner, ranker, depth=base.depth)
-    start = _start_sampler(base)
+    start = start_sampler(base)
     states = np.array([0.3 * start(rng) for _ in range(200)])
     model_based = []
     for state in states:
@@ -42,7 +42,7 @@ def main():
     for pairs, kappa, q_gamma in ((5000, 0.01, 10.0), (2000, 0.01, 1.0), (2000, 0.05, 10.0)):
         config = default_variant(model="randlov", method="diva-mf", pairs=pairs,
                                  kappa=kappa, q_gamma=q_gamma)
-        qutility = _qutility(config, ranker, np.random.default_rng(1))
+        qutility = fit_qutility(config, ranker, np.random.default_rng(1))
         chosen = qutility.best_actions(states)
         counts = np.bincount(chosen, minlength=len(names))
         out(f"| Qutility: {pairs} pairs, κ {kappa}, γ {q_gamma} | "

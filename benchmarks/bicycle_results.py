@@ -12,7 +12,7 @@ import os
 import platform
 import sys
 
-from diva.balance import BicycleConfig, default_variant, run_many
+from diva.study.bicycle import BicycleConfig, default_variant, run_many
 
 
 def row(config: BicycleConfig, runs: int, command: str) -> str:

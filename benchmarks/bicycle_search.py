@@ -13,7 +13,7 @@ import dataclasses
 import sys
 import time
 
-from diva.balance import BicycleConfig, run_many
+from diva.study.bicycle import BicycleConfig, run_many
 
 # Runs to the fall, every 10th state; at most 2,500 sampled pairs (5,000 with the mirror)
 # keep the exact ranker's memory bounded.

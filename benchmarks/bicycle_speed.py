@@ -18,16 +18,18 @@ import numpy as np
 
 import diva
 from diva import tasks
-from diva.balance import _sequences, default_variant, make_ranker
+from diva.study.bicycle import BicycleConfig, make_ranker, sample_sequences
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=30000)
     args = parser.parse_args()
-    config = default_variant()
+    # The 4-D depth-2 variant (the paper's data every 10th state, mirrored) these
+    # timings were first taken with; the MuJoCo default holds each action 5 steps.
+    config = BicycleConfig(model="mujoco", stride=10, mirror=True)
     env = tasks.load("bicycle", "balance", {"random": 0, "time_limit": 1e9})
-    ranker = make_ranker(config, 0).fit(_sequences(config, np.random.default_rng(0), env))
+    ranker = make_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
     policy = diva.GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
     _, controls = diva.action_table(env)
     time_step = env.reset()

@@ -19,7 +19,7 @@ import numpy as np
 
 import diva
 from diva import tasks
-from diva.balance import BicycleConfig, _sequences, default_variant, label_truthfulness
+from diva.study.bicycle import BicycleConfig, label_truthfulness, sample_sequences
 from diva.tasks.randlov import RandlovBicycle
 
 
@@ -51,7 +51,7 @@ def main():
         cells = []
         for model in ("randlov", "mujoco"):
             config = BicycleConfig(model=model, stride=stride)
-            values = [label_truthfulness(_sequences(config, np.random.default_rng(s), env))
+            values = [label_truthfulness(sample_sequences(config, np.random.default_rng(s), env))
                       for s in range(10)]
             cells.append(f"{np.mean(values):.2f}")
         out(f"| {stride} step(s) = {0.01 * stride:g} s | " + " | ".join(cells) + " |\n")
@@ -92,10 +92,10 @@ def main():
             steps.append(result["steps"])
         out(f"| {depth}, {hold} | {', '.join(map(str, steps))} |\n")
 
-    config = default_variant(model="mujoco")
+    config = BicycleConfig(model="mujoco", stride=10, mirror=True)  # the 4-D variant
     ranker = diva.RankSVM(gamma=config.gamma, C=config.C, constraints=config.constraints,
                           symmetry=RandlovBicycle.symmetry)
-    ranker.fit(_sequences(config, np.random.default_rng(0), env))
+    ranker.fit(sample_sequences(config, np.random.default_rng(0), env))
     by_hand = diva.LookAhead(mj_sim, hand, depth=1, hold=5)
     learned = diva.LookAhead(mj_sim, ranker, depth=1, hold=5)
     names = diva.action_table(env)[0]

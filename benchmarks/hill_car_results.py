@@ -9,7 +9,7 @@ episodes from seeded valley starts (seeds 0-19).
 
 import sys
 
-from diva.experiments import HillCarConfig, run_hill_car
+from diva.study.hill_car import HillCarConfig, run_hill_car
 
 FRICTIONS = (0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03)
 

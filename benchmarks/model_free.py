@@ -8,9 +8,9 @@ import sys
 
 import numpy as np
 
-from diva.balance import BicycleConfig, default_variant, run_many
-from diva.experiments import HillCarConfig, run_hill_car
 from diva.qutility import model_based_agreement
+from diva.study.bicycle import BicycleConfig, default_variant, run_many
+from diva.study.hill_car import HillCarConfig, hill_car_run, run_hill_car
 
 
 def hill_car_rows(out):
@@ -25,10 +25,9 @@ def hill_car_rows(out):
     grid = np.stack(np.meshgrid(positions, speeds), axis=-1).reshape(-1, 2)
     for friction in (0.0, 0.01, 0.02):
         mb = run_hill_car(HillCarConfig(friction=friction))
-        mf = run_hill_car(HillCarConfig(friction=friction, method="diva-mf"), record=True)
-        artifacts = mf.pop("_artifacts")
-        agreement = model_based_agreement(artifacts["env"], artifacts["policy"].qutility,
-                                          artifacts["ranker"], grid)
+        mf, artifacts = hill_car_run(HillCarConfig(friction=friction, method="diva-mf"))
+        agreement = model_based_agreement(artifacts.env, artifacts.policy.qutility,
+                                          artifacts.ranker, grid)
         stats = mf["pair_sampling"]
 
         def cell(result):

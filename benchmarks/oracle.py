@@ -8,10 +8,10 @@ import sys
 
 import numpy as np
 
-from diva import oracle
 from diva.baselines import SarsaConfig, SarsaLambda
 from diva.evaluation import evaluate
-from diva.experiments import HillCarConfig, run_hill_car
+from diva.study import oracle
+from diva.study.hill_car import HillCarConfig, hill_car_run
 
 COARSE, FINE = (341, 281), (681, 561)
 
@@ -56,15 +56,14 @@ def main():
         fine_oracle, optimum = fine[friction]
         cells = []
         for method in ("diva", "diva-mf"):
-            result = run_hill_car(HillCarConfig(friction=friction, method=method),
-                                  record=True)
-            artifacts = result.pop("_artifacts")
-            r, count = ratio(artifacts["episodes"], optimum)
+            _, artifacts = hill_car_run(HillCarConfig(friction=friction,
+                                                      method=method))
+            r, count = ratio(artifacts.episodes, optimum)
             cells.append(f"{r:.2f} ({count}/20)")
             if method == "diva":
-                ranker = artifacts["ranker"]
-        sarsa = SarsaLambda(artifacts["env"], SarsaConfig(), seed=0).train()
-        r, count = ratio(evaluate(artifacts["env"], sarsa.policy, episodes=20, seed=0),
+                ranker = artifacts.ranker
+        sarsa = SarsaLambda(artifacts.env, SarsaConfig(), seed=0).train()
+        r, count = ratio(evaluate(artifacts.env, sarsa.policy, episodes=20, seed=0),
                          optimum)
         cells.append(f"{r:.2f} ({count}/20)")
         out(f"| {friction} | {np.mean([e['steps'] for e in optimum]):.1f} | "

@@ -31,11 +31,13 @@ def run_json(script: str, *args: str) -> dict:
 def bicycle_profile(steps: int = 3000) -> str:
     import diva
     from diva import tasks
-    from diva.balance import _sequences, default_variant, make_ranker
+    from diva.study.bicycle import BicycleConfig, make_ranker, sample_sequences
 
-    config = default_variant()
+    # The 4-D depth-2 variant (the paper's data every 10th state, mirrored) these
+    # timings were first taken with; the MuJoCo default holds each action 5 steps.
+    config = BicycleConfig(model="mujoco", stride=10, mirror=True)
     env = tasks.load("bicycle", "balance", {"random": 0, "time_limit": 1e9})
-    ranker = make_ranker(config, 0).fit(_sequences(config, np.random.default_rng(0), env))
+    ranker = make_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
     policy = diva.GreedyPolicy(env, ranker, depth=2)
     _, controls = diva.action_table(env)
 
@@ -72,7 +74,7 @@ def ranker_fits() -> list[tuple[str, int, float]]:
 
 
 def main():
-    from diva import oracle
+    from diva.study import oracle
 
     hill = run_json("lookahead.py")
     bike = run_json("bicycle_speed.py")

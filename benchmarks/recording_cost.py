@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from diva import tasks
-from diva.experiments import HillCarConfig, run_hill_car
+from diva.study.hill_car import HillCarConfig, hill_car_run, run_hill_car
 from diva.viz.recording import PhaseGrid, decision_map, record_bicycle, record_hill_car
 
 
@@ -24,16 +24,15 @@ def main():
     run_hill_car(HillCarConfig(friction=0.01))
     plain = time.perf_counter() - start
     start = time.perf_counter()
-    result = run_hill_car(HillCarConfig(friction=0.01), record=True)
-    artifacts = result.pop("_artifacts")
+    result, artifacts = hill_car_run(HillCarConfig(friction=0.01), record=True)
     run = time.perf_counter() - start
     start = time.perf_counter()
     path = record_hill_car(folder / "demo.rrd", result, artifacts)
     write = time.perf_counter() - start
     start = time.perf_counter()
-    env_h = artifacts["env"]
+    env_h = artifacts.env
     low, high = env_h.task.state_bounds()
-    decision_map(env_h, artifacts["ranker"],
+    decision_map(env_h, artifacts.ranker,
                  PhaseGrid(low, [env_h.task.goal_position, high[1]], (60, 90)))
     decisions = time.perf_counter() - start
 

@@ -40,3 +40,18 @@ def state_vector(env) -> np.ndarray:
     if hasattr(task, "state_vector"):
         return np.asarray(task.state_vector(physics), dtype=float)
     return observation_vector(task.get_observation(physics))
+
+
+def reflected_actions(controls, control_signs) -> np.ndarray:
+    """The action map of a reflection: ``m[a]`` is the action whose control vector is
+    action ``a``'s times `control_signs` (e.g. steer_left <-> steer_right on the bicycle).
+    Raises ValueError if some reflected control is not in the table."""
+    controls = np.asarray(controls, dtype=float)
+    mirrored = controls * np.asarray(control_signs, dtype=float)
+    mapping = []
+    for row in mirrored:
+        match = np.flatnonzero(np.all(np.isclose(controls, row), axis=1))
+        if len(match) != 1:
+            raise ValueError(f"the reflected control {row} is not one action of the table")
+        mapping.append(int(match[0]))
+    return np.array(mapping)

@@ -10,11 +10,10 @@ import time
 
 import numpy as np
 
-from diva.experiments import HillCarConfig, run_hill_car
+from diva.study.hill_car import HillCarConfig, hill_car_run
 
-_BICYCLE_OPTIONS = ("mss", "length", "stride", "until", "start_angle", "start_rate", "mirror",
-                    "constraints", "n_pairs", "gamma", "C", "depth", "hold", "actions", "steps",
-                    "method", "pairs", "kappa", "ranker")
+# Fields of BicycleConfig that `diva bicycle` sets by other means (--model picks the base).
+_BICYCLE_FIXED = ("model",)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -87,6 +86,56 @@ def _add_model_free_options(parser: argparse.ArgumentParser, pairs: int, kappa: 
                              f"(default {kappa})")
 
 
+def _bicycle_bases() -> dict:
+    from diva.study.bicycle import BicycleConfig, default_variant
+
+    return {"mujoco": default_variant("mujoco"), "randlov": default_variant("randlov"),
+            "paper": BicycleConfig()}
+
+
+def _features(text: str) -> tuple[str, ...] | str:
+    if text == "all":
+        return text
+    return tuple(part.strip() for part in text.split(",") if part.strip())
+
+
+def _show(value) -> str:
+    if value is None:
+        return "all"
+    if isinstance(value, tuple):
+        return ",".join(value)
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _add_config_flags(parser: argparse.ArgumentParser) -> None:
+    """One flag per `BicycleConfig` field, its help from the field's metadata and its
+    default shown for each base setting (the flags are derived, not listed by hand)."""
+    from diva.study.bicycle import BicycleConfig
+
+    bases = _bicycle_bases()
+    for field in dataclasses.fields(BicycleConfig):
+        if field.name in _BICYCLE_FIXED:
+            continue
+        meta = field.metadata
+        shown = {name: _show(getattr(base, field.name)) for name, base in bases.items()}
+        default = (next(iter(shown.values())) if len(set(shown.values())) == 1 else
+                   ", ".join(f"{name} {value}" for name, value in shown.items()))
+        flag = "--" + meta.get("flag", field.name.replace("_", "-"))
+        kwargs = {"dest": field.name, "help": f"{meta['help']} (default {default})"}
+        if "choices" in meta:
+            kwargs["choices"] = meta["choices"]
+        elif isinstance(field.default, bool):
+            kwargs["action"] = argparse.BooleanOptionalAction
+        elif isinstance(field.default, int):
+            kwargs["type"] = _positive_int
+        elif isinstance(field.default, float):
+            kwargs["type"] = _finite_float
+        elif field.name.endswith("features"):
+            kwargs["type"] = _features
+            kwargs["metavar"] = "NAMES"
+        parser.add_argument(flag, **kwargs)
+
+
 def _kappa(text: str) -> float:
     value = _finite_float(text)
     if not 0.0 < value <= 1.0:
@@ -114,35 +163,16 @@ def build_parser() -> argparse.ArgumentParser:
                     "from random states, no prior; diva: the variant found in "
                     "docs/bicycle.md); the other options override single fields.")
     _add_run_options(bike)
-    bike.add_argument("--runs", type=_positive_int, default=1, help="independent runs")
+    bike.add_argument("--runs", type=_positive_int, default=1,
+                      help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")
     bike.add_argument("--model", choices=("mujoco", "randlov"), default="mujoco",
-                      help="MuJoCo bicycle or Randløv's analytic equations")
-    bike.add_argument("--recipe", choices=("diva", "paper"), default="diva")
-    bike.add_argument("--mss", type=_positive_int, help="number of Murphy sequences")
-    bike.add_argument("--length", type=_positive_int, help="states per MSS (>= 2)")
-    bike.add_argument("--stride", type=_positive_int, help="control steps between MSS states")
-    bike.add_argument("--until", choices=("length", "fall"), help="what ends an MSS")
-    bike.add_argument("--start-angle", type=_finite_float, help="MSS start angles, ± rad")
-    bike.add_argument("--start-rate", type=_finite_float, help="MSS start rates, ± rad/s")
-    bike.add_argument("--mirror", action=argparse.BooleanOptionalAction,
-                      help="symmetry augmentation s -> -s in the ranker")
-    bike.add_argument("--constraints", choices=("all", "consecutive", "sampled"))
-    bike.add_argument("--rank-pairs", dest="n_pairs", type=_positive_int)
-    bike.add_argument("--ranker", choices=("exact", "fast"),
-                      help="exact kernel RankSVM (default) or the linear-time FastRankSVM")
-    bike.add_argument("--gamma", type=_finite_float)
-    bike.add_argument("--C", type=_finite_float)
-    bike.add_argument("--depth", type=_positive_int, help="look-ahead depth")
-    bike.add_argument("--hold", type=_positive_int, help="steps each look-ahead action is held")
-    bike.add_argument("--actions", choices=("5", "9"))
-    bike.add_argument("--steps", type=_positive_int, help="balance target in control steps")
-    bike.add_argument("--jobs", type=int, default=-1, help="parallel runs (-1: all cores)")
-    bike.add_argument("--method", choices=("diva", "diva-mf"),
-                      help="diva: look-ahead; diva-mf: Qutility (no simulator)")
-    bike.add_argument("--pairs", type=_positive_int,
-                      help="diva-mf: kappa-close transition pairs (default 5000)")
-    bike.add_argument("--kappa", type=_kappa,
-                      help="diva-mf: closeness, fraction of the diameter (default 0.01)")
+                      help="MuJoCo bicycle or Randløv's analytic equations (default mujoco)")
+    bike.add_argument("--recipe", choices=("diva", "paper"), default="diva",
+                      help="base setting: the model's DIVA variant or the paper's recipe "
+                           "(default diva)")
+    bike.add_argument("--jobs", type=int, default=-1,
+                      help="parallel runs (default -1: all cores)")
+    _add_config_flags(bike)
 
     sweep = commands.add_parser(
         "sweep", help="resumable sweeps stored in SQLite (the friction sweep of Fig. 2)")
@@ -183,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _sweep(args) -> int:
-    from diva.sweep import friction_jobs, parse_frictions, parse_methods, run_sweep
+    from diva.study.sweep import friction_jobs, parse_frictions, parse_methods, run_sweep
 
     jobs = friction_jobs(parse_frictions(args.frictions), parse_methods(args.methods),
                          args.runs, args.sarsa_episodes)
@@ -201,7 +231,7 @@ def _sweep(args) -> int:
 
 
 def _oracle(args) -> int:
-    from diva.oracle import optimal_episodes, solve
+    from diva.study.oracle import optimal_episodes, solve
 
     try:
         n_positions, n_speeds = (int(v) for v in args.grid.lower().split("x"))
@@ -234,24 +264,28 @@ def _oracle(args) -> int:
 
 
 def _report(args) -> int:
-    from diva.report import write_report
+    from diva.study.report import write_report
 
     if not args.no_sweep:
         written = write_report(db=args.db, out=args.out, oracle=args.oracle)
         print(f"wrote {written['figure']} and {written['table']} ({written['runs']} runs)")
     if args.figures:
-        from diva.figures import hill_car_figure
+        from diva.study.fig1 import hill_car_figure
 
         print(f"wrote {hill_car_figure(args.out)}")
     return 0
 
 
 def _bicycle(args) -> int:
-    from diva.balance import BicycleConfig, default_variant, run_many
+    from diva.study.bicycle import BicycleConfig, run_many
 
-    base = BicycleConfig() if args.recipe == "paper" else default_variant()
-    changes = {name: getattr(args, name) for name in _BICYCLE_OPTIONS
-               if getattr(args, name) is not None}
+    base = _bicycle_bases()["paper" if args.recipe == "paper" else args.model]
+    changes = {field.name: getattr(args, field.name) for field in dataclasses.fields(
+        BicycleConfig) if field.name not in _BICYCLE_FIXED
+        and getattr(args, field.name) is not None}
+    for name in ("features", "q_features"):
+        if changes.get(name) == "all":
+            changes[name] = None
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()
     if args.rrd is not None and config.method != "diva":
@@ -262,7 +296,7 @@ def _bicycle(args) -> int:
                       progress=not args.json)
     result["config"]["recipe"] = args.recipe
     if args.rrd is not None:
-        from diva.balance import record_run
+        from diva.study.bicycle import record_run
 
         result["recording"] = str(record_run(config, args.seed, args.rrd))
     if args.json:
@@ -316,9 +350,9 @@ def _run_hill_car(config: HillCarConfig, args) -> int:
     start = time.perf_counter()
     print(f"diva: hill car, friction {config.friction}, {config.episodes} episodes ...",
           file=sys.stderr)
-    result = run_hill_car(config, progress=not args.json, record=args.rrd is not None)
-    artifacts = result.pop("_artifacts", None)
-    if artifacts is not None:
+    result, artifacts = hill_car_run(config, progress=not args.json,
+                                     record=args.rrd is not None)
+    if args.rrd is not None:
         from diva.viz.recording import record_hill_car
 
         recorded = time.perf_counter()

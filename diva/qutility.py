@@ -77,7 +77,7 @@ def transitions_from_simulator(sim, reset, n: int, late: bool = False, step=None
     """`n` transitions on any `Simulator`: ``reset(rng)`` sets a start state, then uniformly
     random actions are applied with ``step(action)`` (default ``sim.step``)."""
     n = check_positive_int("n", n)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    rng = np.random.default_rng(seed)  # passes a Generator through
     step = sim.step if step is None else step
     columns: dict[str, list] = {k: [] for k in ("s", "a", "s1", "a1", "s2")}
     for _ in range(n):
@@ -98,26 +98,34 @@ def transitions_from_simulator(sim, reset, n: int, late: bool = False, step=None
 
 
 def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
-                           terminated=None, max_length: int = 10_000,
+                           terminated=None, max_length: int = 10_000, hold: int = 1,
                            seed: int | np.random.Generator | None = 0) -> Transitions:
     """`n` consecutive transitions along runs of uniformly random actions: each run starts
     at ``reset(rng)`` and goes on until ``terminated()`` (e.g. a fall) or `max_length`
-    steps; every step ``s_t -> s_t+1`` (late: ``-> s_t+2``, the next random action) is one
-    transition. Suits tasks whose random states would rarely be κ-close (the bicycle)."""
+    actions; every action ``s_t -> s_t+1`` (late: ``-> s_t+2``, the next random action)
+    is one transition. Each action is applied for `hold` control steps (its outcome is
+    then the state `hold` steps later). Suits tasks whose random states would rarely be
+    κ-close (the bicycle)."""
     n = check_positive_int("n", n)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    hold = check_positive_int("hold", hold)
+    rng = np.random.default_rng(seed)
     step = sim.step if step is None else step
     states, actions = [], []
     rows: list[tuple] = []
     while len(rows) < n:
         reset(rng)
         states, actions = [sim.state_vector()], []
+        ended = False
         for _ in range(max_length):
             action = int(rng.integers(sim.n_actions))
-            step(action)
+            for _ in range(hold):
+                step(action)
+                ended = terminated is not None and terminated()
+                if ended:
+                    break
             actions.append(action)
             states.append(sim.state_vector())
-            if terminated is not None and terminated():
+            if ended:
                 break
         horizon = 2 if late else 1
         for t in range(len(actions) - horizon + 1):
@@ -196,22 +204,34 @@ def order_by_gain(transitions: Transitions, utility, i: np.ndarray, j: np.ndarra
 class Qutility(BaseEstimator):
     """State-action utility ``Q_U(s, a)`` ranked from transitions (model-free DIVA).
 
+    The utility whose gains rank the pairs is an argument of `fit`, not of the
+    constructor: it is training data (like `y`), learned beforehand from the MSS, and
+    `clone` must not copy a fitted model.
+
     Args:
       n_actions: size of the discrete action set.
       n_pairs: number of κ-close transition pairs to rank.
       kappa: closeness, a fraction of the diameter of the sampled (scaled) states.
-      gamma, C: of the RankSVM on ``(state, action_scale * one_hot(a))``.
+      gamma, C: of the ranker on ``(state, action_scale * one_hot(a))``.
       action_scale: weight of the action one-hot in the kernel (see the module docstring).
       random_state: seed of the pair sampling.
+      features: None, or indices of the state components the Qutility sees.
+      symmetry: None, or signs ``(d,)`` of a reflection ``g`` of the full state with
+        `action_map`: then ``Q(g s, m(a)) = Q(s, a)`` exactly (every constraint is also
+        fed mirrored, and `q_values` averages a state-action with its mirror image).
+      action_map: the action permutation ``m`` of the reflection (a sequence, ``m[a]``).
+      ranker: ``"exact"`` (`RankSVM`, at most a few thousand pairs) or ``"fast"``
+        (`FastRankSVM`, linear in the pairs).
 
     Attributes:
-      ranker_: the fitted `RankSVM` on state-action inputs.
+      ranker_: the fitted ranker on state-action inputs.
       pair_stats_: draws, rejections and the κ radius of the pair sampling.
     """
 
     def __init__(self, n_actions: int = 3, n_pairs: int = 500, kappa: float = 0.1,
                  gamma: float = 1.0, C: float = 10.0, action_scale: float = 1.0,
-                 random_state=0):
+                 random_state=0, features=None, symmetry=None, action_map=None,
+                 ranker: str = "exact"):
         self.n_actions = n_actions
         self.n_pairs = n_pairs
         self.kappa = kappa
@@ -219,38 +239,77 @@ class Qutility(BaseEstimator):
         self.C = C
         self.action_scale = action_scale
         self.random_state = random_state
+        self.features = features
+        self.symmetry = symmetry
+        self.action_map = action_map
+        self.ranker = ranker
 
     def _inputs(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         one_hot = np.zeros((len(states), self.n_actions))
         one_hot[np.arange(len(states)), actions] = self.action_scale
-        scaled = (states - self.state_offset_) * self.state_factor_
+        scaled = (states[:, self.features_] - self.state_offset_) * self.state_factor_
         return np.concatenate([scaled, one_hot], axis=1)
 
+    def _check_mirror(self, d: int) -> None:
+        if (self.symmetry is None) != (self.action_map is None):
+            raise ValueError("symmetry and action_map go together (give both or neither)")
+        if self.symmetry is None:
+            self.signs_ = self.mirror_actions_ = None
+            return
+        signs = np.asarray(self.symmetry, dtype=float)
+        if signs.shape != (d,) or not np.all(np.abs(signs) == 1.0):
+            raise ValueError(f"symmetry must be {d} signs (+1/-1), got {self.symmetry!r}")
+        mapping = np.asarray(self.action_map, dtype=int)
+        if sorted(mapping.tolist()) != list(range(self.n_actions)) \
+                or not np.array_equal(mapping[mapping], np.arange(self.n_actions)):
+            raise ValueError(f"action_map must be an involution of range({self.n_actions}), "
+                             f"got {self.action_map!r}")
+        self.signs_, self.mirror_actions_ = signs, mapping
+
     def fit(self, transitions: Transitions, utility) -> Qutility:
-        """Ranks κ-close transition pairs by the gain of `utility` (a fitted RankSVM, whose
+        """Ranks κ-close transition pairs by the gain of `utility` (a fitted ranker, whose
         state scaling also measures closeness, or any batch utility)."""
+        from diva.fast_ranking import FastRankSVM
+
         check_positive_int("n_actions", self.n_actions)
+        if self.ranker not in ("exact", "fast"):
+            raise ValueError(f"ranker must be 'exact' or 'fast', got {self.ranker!r}")
         if len(transitions) < 2:
             raise ValueError(f"need at least 2 transitions, got {len(transitions)}")
         actions = np.asarray(transitions.actions)
         if actions.min() < 0 or actions.max() >= self.n_actions:
             raise ValueError(f"actions must be in [0, {self.n_actions}), got "
                              f"[{actions.min()}, {actions.max()}]")
+        d = transitions.states.shape[1]
+        self.features_ = (np.arange(d) if self.features is None
+                          else np.asarray(self.features, dtype=int))
+        self._check_mirror(d)
         rng = np.random.default_rng(self.random_state)
-        scale = getattr(utility, "transform", None)
+        scale = getattr(utility, "scaled_states", None)
         i, j, self.pair_stats_ = close_pairs(transitions.states, self.n_pairs, self.kappa,
                                              scale=scale, rng=rng)
         better, worse = order_by_gain(transitions, utility, i, j)
         self.pair_stats_["ties_dropped"] = int(len(i) - len(better))
+        states, b_actions, w_actions = transitions.states, actions[better], actions[worse]
+        b_states, w_states = states[better], states[worse]
+        if self.signs_ is not None:  # every constraint also as its mirror image
+            b_states = np.concatenate([b_states, b_states * self.signs_])
+            w_states = np.concatenate([w_states, w_states * self.signs_])
+            b_actions = np.concatenate([b_actions, self.mirror_actions_[b_actions]])
+            w_actions = np.concatenate([w_actions, self.mirror_actions_[w_actions]])
+            states = np.concatenate([states, states * self.signs_])
         # States are scaled to [0, 1] over the transitions here, not by the ranker, so that
-        # the one-hot's weight `action_scale` is not scaled away.
-        lo, hi = transitions.states.min(axis=0), transitions.states.max(axis=0)
+        # the one-hot's weight `action_scale` is not scaled away. With a mirror the range
+        # covers the mirrored states too, so the scaling commutes with the reflection.
+        view = states[:, self.features_]
+        lo, hi = view.min(axis=0), view.max(axis=0)
         self.state_offset_ = lo
         self.state_factor_ = 1.0 / np.where(hi > lo, hi - lo, 1.0)
-        inputs = self._inputs(transitions.states, actions)
-        self.ranker_ = RankSVM(gamma=self.gamma, C=self.C, scale=None,
-                               random_state=self.random_state)
-        self.ranker_.fit_pairs(inputs[better], inputs[worse])
+        kind = RankSVM if self.ranker == "exact" else FastRankSVM
+        self.ranker_ = kind(gamma=self.gamma, C=self.C, scale=None,
+                            random_state=self.random_state)
+        self.ranker_.fit_pairs(self._inputs(b_states, b_actions),
+                               self._inputs(w_states, w_actions))
         return self
 
     def q_values(self, states) -> np.ndarray:
@@ -258,6 +317,13 @@ class Qutility(BaseEstimator):
         if not hasattr(self, "ranker_"):
             raise NotFittedError("this Qutility is not fitted yet; call fit first")
         states = np.atleast_2d(np.asarray(states, dtype=float))
+        values = self._raw_q(states)
+        if self.signs_ is not None:
+            # Q(s, a) and Q(g s, m(a)) averaged: exactly symmetric (float + commutes).
+            values = 0.5 * (values + self._raw_q(states * self.signs_)[:, self.mirror_actions_])
+        return values
+
+    def _raw_q(self, states: np.ndarray) -> np.ndarray:
         n = len(states)
         repeated = np.repeat(states, self.n_actions, axis=0)
         actions = np.tile(np.arange(self.n_actions), n)

@@ -273,7 +273,7 @@ class RankSVM(BaseEstimator):
     def _scaled(self, states: np.ndarray) -> np.ndarray:
         return (states - self.scale_offset_) * self.scale_factor_
 
-    def transform(self, states) -> np.ndarray:
+    def scaled_states(self, states) -> np.ndarray:
         """States in the ranker's scaled coordinates (where gamma and distances apply)."""
         if not hasattr(self, "scale_factor_"):
             raise NotFittedError("this RankSVM is not fitted yet")

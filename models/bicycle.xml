@@ -5,11 +5,12 @@
   contact point, so tilting it about its x axis rolls the bicycle about the contact line.
   Constants from Randløv & Alstrøm 1998 ("R&A") where they mean the same thing, the steering
   geometry and the fork from the Meijaard et al. 2007 benchmark ("MJ"). SI units, angles in
-  degrees (MJCF default). Provenance table: models/README.md.
+  degrees (declared below). Provenance table: models/README.md. Needs MuJoCo >= 3.0.
 -->
 <mujoco model="bicycle">
+  <compiler angle="degree"/>
   <!-- dt 2 ms, 5 physics steps per 0.01 s control step (R&A's dt); dt 10 ms lost wheel
-       contact at times (../shared/FACTS.md). g = 9.82 m/s^2 as in R&A. -->
+       contact at times (docs/facts.md). g = 9.82 m/s^2 as in R&A. -->
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.82"/>
 
   <default>
@@ -92,7 +93,8 @@
          range covers d = +-0.02 plus noise of +-0.02. -->
     <position name="lean" joint="lean" kp="3000" dampratio="1" ctrllimited="true"
               ctrlrange="-0.04 0.04"/>
-    <!-- Rear-wheel velocity servo holding R&A's 10 km/h: ctrl = v / r = 8.17 rad/s. -->
-    <velocity name="drive" joint="rear_axle" kv="20" ctrllimited="true" ctrlrange="0 20"/>
+    <!-- Rear-wheel velocity servo holding R&A's 10 km/h: ctrl = v / r = 8.17 rad/s. The
+         range (up to 40 rad/s = 13.6 m/s) lets the task run at other speeds. -->
+    <velocity name="drive" joint="rear_axle" kv="20" ctrllimited="true" ctrlrange="0 40"/>
   </actuator>
 </mujoco>

@@ -27,7 +27,9 @@ combinations of T ∈ {-2, 0, 2} and d ∈ {-0.02, 0, 0.02}. Every step adds uni
 MuJoCo, dt 2 ms, `implicitfast`, 5 physics steps per 0.01 s control step.
 
 ## Reward, start, episode end
-Reward 0 per step, -1 on the fall. Episodes start upright at 10 km/h; with
+Reward 0 per step, -1 on the fall. Episodes start upright at 10 km/h (``speed`` sets
+another forward speed, up to 13 m/s); ``initial_state`` starts every episode from a given
+balance state (θ, ω, dθ/dt, dω/dt) instead, e.g. a 6° lean for recovery tests; with
 ``random_start`` the handlebar angle and tilt are drawn from U[-0.02, 0.02] rad and their
 rates from U[-0.1, 0.1] rad/s (a region from which a steering controller recovers:
 `tests/test_bicycle.py`). An episode ends with a fall, |tilt| > π/15 (12°), or at the
@@ -52,8 +54,12 @@ from diva import models
 
 _CONTROL_TIMESTEP = 0.01  # s, Randløv's dt
 _DEFAULT_TIME_LIMIT = 300.0  # s = 30,000 control steps
-_SPEED = 10 / 3.6  # m/s, Randløv's v
-_FALL_TILT = math.pi / 15  # rad (12°)
+SPEED = 10 / 3.6  # m/s, Randløv's v
+_MAX_SPEED = 13.0  # m/s, within the drive servo's range (40 rad/s x 0.34 m)
+FALL_TILT = math.pi / 15  # rad (12°)
+STATE_NAMES = ("handlebar", "tilt", "handlebar_rate", "tilt_rate")
+SYMMETRY = (-1.0, -1.0, -1.0, -1.0)  # V(s) = V(-s): the bicycle is left-right symmetric
+CONTROL_SYMMETRY = (-1.0, -1.0, 1.0)  # the mirror image of (T, d, drive)
 _TORQUE = 2.0  # N m, Randløv's T
 _DISPLACEMENT = 0.02  # m, Randløv's d
 _NOISE = 0.02  # m, Randløv's noise on d
@@ -85,12 +91,16 @@ def action_table(actions: str, drive: float) -> collections.OrderedDict:
 
 @SUITE.add("benchmarking")
 def balance(time_limit=_DEFAULT_TIME_LIMIT, actions="5", noise=_NOISE, random_start=False,
-            random=None, environment_kwargs=None):
-    """Returns the bicycle balance task."""
+            initial_state=None, speed=SPEED, random=None, environment_kwargs=None):
+    """Returns the bicycle balance task (arguments: see `Balance`; `speed` in m/s)."""
     environment_kwargs = dict(environment_kwargs or {})
+    if isinstance(speed, bool) or not isinstance(speed, int | float | np.floating) \
+            or not 0.0 < speed <= _MAX_SPEED:
+        raise ValueError(f"speed must be a number in (0, {_MAX_SPEED}] m/s, got {speed!r}")
     physics = Physics.from_xml_string(*get_model_and_assets())
     task = Balance(actions=actions, noise=noise, random_start=random_start,
-                   drive=_SPEED / physics.tyre_radius(), random=random)
+                   initial_state=initial_state, speed=float(speed),
+                   drive=speed / physics.tyre_radius(), random=random)
     # legacy_step=False: physics.step is a plain mj_step of the mjSTATE_INTEGRATION state,
     # which the look-ahead saves and restores.
     return control.Environment(physics, task, time_limit=time_limit,
@@ -145,7 +155,7 @@ class Physics(mujoco.Physics):
         return max([0.0, *depths])
 
     def set_balance_state(self, handlebar, tilt, handlebar_rate, tilt_rate,
-                          speed=_SPEED) -> None:
+                          speed=SPEED) -> None:
         """Upright-at-origin bicycle, heading +x, in the given balance state, rolling."""
         self.data.qpos[:] = self.model.qpos0
         self.data.qvel[:] = 0.0
@@ -165,25 +175,39 @@ class Physics(mujoco.Physics):
 class Balance(base.Task):
     """Keep the bicycle up for the time limit."""
 
-    symmetry = (-1.0, -1.0, -1.0, -1.0)  # V(s) = V(-s): the model is left-right symmetric
-    fall_tilt = _FALL_TILT
+    symmetry = SYMMETRY
+    control_symmetry = CONTROL_SYMMETRY
+    state_names = STATE_NAMES
+    fall_tilt = FALL_TILT
 
-    def __init__(self, actions="5", noise=_NOISE, random_start=False,
-                 drive=_SPEED / 0.34, random=None):
+    def __init__(self, actions="5", noise=_NOISE, random_start=False, initial_state=None,
+                 speed=SPEED, drive=SPEED / 0.34, random=None):
         """Initializes the task.
 
         Args:
           actions: ``"5"`` (the paper's actions) or ``"9"`` (Randløv's combinations).
           noise: half-width (m) of the uniform noise added to the displacement d.
           random_start: perturb the upright start (see the module docstring).
+          initial_state: optional balance state (θ, ω, dθ/dt, dω/dt) every episode starts
+            from (rad, rad/s); |ω| must be below the fall tilt.
+          speed: forward speed (m/s) the episodes start with.
           drive: target rear-wheel speed (rad/s) of the drive servo.
           random: seed or `numpy.random.RandomState` (noise and random starts).
         """
         if not (isinstance(noise, int | float) and 0.0 <= noise <= 0.04):
             raise ValueError(f"noise must be a number in [0, 0.04] m, got {noise!r}")
+        if initial_state is not None:
+            initial_state = _check_state(initial_state)
+            if abs(initial_state[1]) >= FALL_TILT:
+                raise ValueError(f"initial tilt must be within ±{math.degrees(FALL_TILT):g}°, "
+                                 f"got {math.degrees(initial_state[1]):g}°")
+            if random_start:
+                raise ValueError("give initial_state or random_start, not both")
         self.actions = action_table(actions, drive)
         self.noise = float(noise)
         self.random_start = bool(random_start)
+        self.initial_state = initial_state
+        self.speed = float(speed)
         super().__init__(random=random)
 
     def random_state(self, rng: np.random.Generator) -> np.ndarray:
@@ -193,20 +217,17 @@ class Balance(base.Task):
 
     def set_state(self, physics: Physics, state) -> None:
         """Puts the bicycle (upright at the origin, 10 km/h) in balance state `state`."""
-        state = np.asarray(state, dtype=float)
-        if state.shape != (4,) or not np.all(np.isfinite(state)):
-            raise ValueError(f"bicycle state must be 4 finite numbers, got {state!r}")
-        physics.set_balance_state(*state)
+        physics.set_balance_state(*_check_state(state), speed=self.speed)
         physics.data.ctrl[:] = self.actions[next(iter(self.actions))]
         physics.forward()
 
     def initialize_episode(self, physics):
-        state = np.zeros(4)
+        state = np.zeros(4) if self.initial_state is None else self.initial_state
         if self.random_start:
             angle, rate = _RANDOM_START
             state = self.random.uniform([-angle, -angle, -rate, -rate],
                                         [angle, angle, rate, rate])
-        physics.set_balance_state(*state)
+        physics.set_balance_state(*state, speed=self.speed)
         super().initialize_episode(physics)
 
     def before_step(self, action, physics):
@@ -229,7 +250,7 @@ class Balance(base.Task):
 
     def fallen(self, physics) -> bool:
         """Whether |tilt| exceeds 12°."""
-        return abs(physics.tilt()) > _FALL_TILT
+        return abs(physics.tilt()) > FALL_TILT
 
     def get_reward(self, physics):
         return -1.0 if self.fallen(physics) else 0.0
@@ -240,3 +261,11 @@ class Balance(base.Task):
     def success(self, physics) -> bool:
         """Balanced: not fallen (at the end of an episode: held to the time limit)."""
         return not self.fallen(physics)
+
+
+def _check_state(state) -> np.ndarray:
+    state = np.array(state, dtype=float)
+    if state.shape != (4,) or not np.all(np.isfinite(state)):
+        raise ValueError(f"bicycle state must be 4 finite numbers (θ, ω, dθ/dt, dω/dt), "
+                         f"got {state!r}")
+    return state

@@ -18,10 +18,10 @@ import math
 
 import numpy as np
 
-from diva.tasks.bicycle import action_table
+from diva.tasks.bicycle import FALL_TILT, SPEED, STATE_NAMES, SYMMETRY, action_table
 
 DT = 0.01  # s
-V = 10 / 3.6  # m/s
+V = SPEED  # m/s, 10 km/h
 G = 9.82  # m/s^2
 D_CM = 0.30  # m, cyclist CM above the bicycle's
 C = 0.66  # m, horizontal distance from the front contact to the CM
@@ -36,7 +36,6 @@ I_DC = M_D * R**2  # tyre about its axle
 I_DV = 1.5 * M_D * R**2
 I_DL = 0.5 * M_D * R**2  # tyre about a diameter
 HANDLEBAR_LIMIT = math.radians(80)
-FALL_TILT = math.pi / 15
 
 
 class RandlovBicycle:
@@ -48,7 +47,8 @@ class RandlovBicycle:
       seed: seed of that noise.
     """
 
-    symmetry = (-1.0, -1.0, -1.0, -1.0)
+    symmetry = SYMMETRY
+    state_names = STATE_NAMES
 
     def __init__(self, actions: str = "5", noise: float = 0.02, seed=None):
         table = action_table(actions, drive=0.0)

@@ -180,7 +180,7 @@ def test_bad_bicycle_cli_values(args, message, cli_error):
 
 
 def test_default_variant_keeps_randlovs_bicycle_up_for_1000_steps():
-    from diva.balance import default_variant, run_once
+    from diva.study.bicycle import default_variant, run_once
 
     result = run_once(default_variant(model="randlov", steps=1000), seed=0)
     assert result["success"] and result["steps"] == 1000

@@ -38,7 +38,7 @@ def test_is_a_drop_in_for_rank_svm():
 
 
 def test_fast_ranker_drives_the_bicycle_variant():
-    from diva.balance import default_variant, run_once
+    from diva.study.bicycle import default_variant, run_once
 
     result = run_once(default_variant(model="randlov", ranker="fast", steps=500), seed=0)
     assert result["success"]

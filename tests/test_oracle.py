@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 import diva
-from diva import oracle, tasks
+from diva import tasks
+from diva.study import oracle
 
 
 @pytest.fixture(scope="module")

@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# The repository folders and the package each is installed as (setup.py's ROOTS).
+ROOTS = {"diva": "diva", "tasks": "diva/tasks", "viz": "diva/viz", "models": "diva/models"}
 
 
 @pytest.fixture(scope="module")
@@ -18,23 +20,52 @@ def wheel(tmp_path_factory):
     return path
 
 
-def test_wheel_holds_the_models_and_the_namespace(wheel):
-    names = zipfile.ZipFile(wheel).namelist()
+def source_modules() -> list[str]:
+    """Every module of the source tree, as the path it must have inside the wheel."""
+    found = []
+    for folder, target in ROOTS.items():
+        for path in (ROOT / folder).rglob("*.py"):
+            found.append(f"{target}/{path.relative_to(ROOT / folder).as_posix()}")
+    return sorted(found)
+
+
+def run_from_wheel(wheel, code, cwd):
+    # A wheel of pure Python is importable as a zip: put it first on the path and run from
+    # an unrelated directory, so that nothing can come from the repository.
+    env = dict(os.environ, PYTHONPATH=str(wheel))
+    return subprocess.run([sys.executable, "-c", code], cwd=cwd, env=env,
+                          capture_output=True, text=True, check=True)
+
+
+def test_wheel_holds_every_module_and_the_models(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    modules = source_modules()
+    assert "diva/baselines/sarsa.py" in modules and "diva/study/sweep.py" in modules
+    assert [m for m in modules if m not in names] == []
     for expected in ("diva/models/hill_car.xml", "diva/models/bicycle.xml",
-                     "diva/models/README.md", "diva/tasks/bicycle.py", "diva/tasks/randlov.py",
-                     "diva/tasks/hill_car.py", "diva/viz/__init__.py", "diva/cli.py"):
+                     "diva/models/README.md"):
         assert expected in names
 
 
 def test_mjcf_loads_from_the_installed_wheel(wheel, tmp_path):
-    # A wheel of pure Python is importable as a zip: put it first on the path, run from
-    # an unrelated directory, and check that `diva` and its MJCF come from the wheel.
     code = ("import diva, diva.models; from diva import tasks; "
             "env = tasks.load('hill_car', 'reach_top'); env.reset(); "
             "bike = tasks.load('bicycle', 'balance'); bike.reset(); "
             "print(diva.__file__); print(env.physics.model.nq, bike.physics.model.nq)")
-    env = dict(os.environ, PYTHONPATH=str(wheel))
-    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
-                          capture_output=True, text=True, check=True)
-    module_file, nq_car, nq_bike = done.stdout.split()
+    module_file, nq_car, nq_bike = run_from_wheel(wheel, code, tmp_path).stdout.split()
     assert module_file.startswith(str(wheel)) and (nq_car, nq_bike) == ("2", "11")
+
+
+def test_every_module_imports_and_a_sweep_runs_from_the_wheel(wheel, tmp_path):
+    modules = [m[:-3].replace("/", ".").removesuffix(".__init__") for m in source_modules()]
+    code = ("import importlib, sys\n"
+            f"for name in {modules!r}:\n"
+            "    module = importlib.import_module(name)\n"
+            f"    assert module.__file__.startswith({str(wheel)!r}), module.__file__\n"
+            "from diva import cli\n"
+            "sys.exit(cli.main(['sweep', 'friction', '--runs', '1', '--frictions', '0.01',\n"
+            "                   '--methods', 'sarsa', '--sarsa-episodes', '2', '--jobs', '1',\n"
+            "                   '--db', 'one.sqlite', '--json']))\n")
+    done = run_from_wheel(wheel, code, tmp_path)
+    assert '"ran": 1' in done.stdout
+    assert (tmp_path / "one.sqlite").is_file()

@@ -2,7 +2,7 @@ import numpy as np
 
 import diva
 from diva import tasks
-from diva.experiments import HillCarConfig, run_hill_car
+from diva.study.hill_car import HillCarConfig, run_hill_car
 
 
 def test_learned_greedy_policy_reaches_the_goal_at_friction_001(utility_01):

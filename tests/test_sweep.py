@@ -3,9 +3,9 @@ import sqlite3
 
 import pytest
 
-import diva.sweep as sweep
-from diva.report import write_report
-from diva.sweep import Job, ResultStore, friction_jobs, parse_frictions, parse_methods
+import diva.study.sweep as sweep
+from diva.study.report import write_report
+from diva.study.sweep import Job, ResultStore, friction_jobs, parse_frictions, parse_methods
 
 
 def fake_run_job(job):

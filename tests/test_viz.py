@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from diva.balance import record_run
-from diva.experiments import HillCarConfig, run_hill_car
+from diva.study import hill_car
+from diva.study.bicycle import record_run
 from diva.viz import figures
 from diva.viz.recording import record_hill_car
 
@@ -18,11 +18,10 @@ def entity_rows(path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def hill_car_run():
-    config = HillCarConfig(friction=0.01, mss_length=400, n_pairs=400, episodes=2,
+def hill_car_run():  # (result, artifacts) of a small diva-mf run
+    config = hill_car.HillCarConfig(friction=0.01, mss_length=400, n_pairs=400, episodes=2,
                            method="diva-mf", transitions=300, pairs=100)
-    result = run_hill_car(config, record=True)
-    return result, result.pop("_artifacts")
+    return hill_car.hill_car_run(config, record=True)
 
 
 def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
@@ -32,14 +31,14 @@ def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
     for entity in ("/config", "/metrics", "/mss", "/phase/utility", "/phase/decisions",
                    "/phase/q_decisions", "/phase/trajectory/0", "/phase/trajectory/1"):
         assert entity in rows, sorted(rows)
-    steps = artifacts["episodes"][0]["steps"]
+    steps = artifacts.episodes[0]["steps"]
     assert rows["/episode/0/position"] == steps + 1  # every state, the start included
     assert rows["/episode/0/action"] == steps
     assert rows["/phase/utility"] == 1
 
 
 def test_bicycle_recording_replays_the_bodies(tmp_path):
-    from diva.balance import BicycleConfig
+    from diva.study.bicycle import BicycleConfig
 
     path = record_run(BicycleConfig(model="mujoco", steps=60), seed=0, path=tmp_path / "b.rrd")
     rows = entity_rows(path)
@@ -70,9 +69,9 @@ def test_bicycle_figures_are_pngs(tmp_path):
 
 def test_hill_car_panels_figure(hill_car_run, tmp_path):
     _, artifacts = hill_car_run
-    env = artifacts["env"]
+    env = artifacts.env
     fields = {"utility": np.random.default_rng(0).uniform(size=(6, 9)),
-              "diva_actions": np.zeros((6, 9), dtype=int), "mss": artifacts["sequences"]}
+              "diva_actions": np.zeros((6, 9), dtype=int), "mss": artifacts.sequences}
     path = figures.hill_car_panels(fields, (-1.2, 0.5, -2.1, 2.1), list(env.task.actions),
                                    tmp_path / "fig1.png")
     assert path.read_bytes()[:8] == PNG and path.stat().st_size > 30_000

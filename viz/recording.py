@@ -87,9 +87,9 @@ def decision_map(env, utility, grid: PhaseGrid) -> np.ndarray:
     return actions.reshape(grid.rows, grid.cols)
 
 
-def record_hill_car(path, result: dict, artifacts: dict, grid_shape=(60, 90)) -> Path:
-    """Writes the hill-car recording of a `run_hill_car(..., record=True)` result."""
-    env, ranker = artifacts["env"], artifacts["ranker"]
+def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
+    """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and artifacts."""
+    env, ranker = artifacts.env, artifacts.ranker
     names = list(env.task.actions)
     recording = _stream(path, "diva_hill_car")
     recording.log("config", rr.TextDocument(json.dumps(result["config"], indent=1)),
@@ -100,19 +100,19 @@ def record_hill_car(path, result: dict, artifacts: dict, grid_shape=(60, 90)) ->
     grid = PhaseGrid(low, [env.task.goal_position, high[1]], grid_shape)
     utility = ranker.decision_function(grid.states).reshape(grid.rows, grid.cols)
     recording.log("phase/utility", rr.Image(_colour_image(utility)), static=True)
-    for (sequence) in artifacts["sequences"]:
+    for (sequence) in artifacts.sequences:
         recording.log("phase/mss", rr.Points2D(grid.pixels(sequence), radii=0.4,
                                                colors=(255, 255, 255)), static=True)
         recording.log("mss", rr.Points2D(sequence, radii=0.004), static=True)
     actions = decision_map(env, ranker, grid)
     palette = np.array([ACTION_RGB.get(n, (128, 128, 128)) for n in names], dtype=np.uint8)
     recording.log("phase/decisions", rr.Image(palette[actions]), static=True)
-    policy = artifacts.get("policy")
+    policy = artifacts.policy
     if hasattr(policy, "qutility"):
         q_actions = policy.qutility.best_actions(grid.states).reshape(grid.rows, grid.cols)
         recording.log("phase/q_decisions", rr.Image(palette[q_actions]), static=True)
     dt = env.control_timestep()
-    for k, episode in enumerate(artifacts["episodes"][:5]):
+    for k, episode in enumerate(artifacts.episodes[:5]):
         states = episode["states"]
         recording.log(f"phase/trajectory/{k}", rr.LineStrips2D([grid.pixels(states)]),
                       static=True)

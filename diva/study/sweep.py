@@ -57,7 +57,7 @@ class Job:
     def config(self) -> dict:
         """The full configuration of the run, without its seed."""
         from diva.baselines import SarsaConfig
-        from diva.experiments import HillCarConfig
+        from diva.study.hill_car import HillCarConfig
 
         if self.method == "sarsa":
             params = dataclasses.asdict(SarsaConfig(episodes=self.sarsa_episodes))
@@ -115,7 +115,7 @@ def run_job(job: Job) -> dict:
     from diva import tasks
     from diva.baselines import SarsaConfig, SarsaLambda
     from diva.evaluation import evaluate
-    from diva.experiments import HillCarConfig, run_hill_car
+    from diva.study.hill_car import HillCarConfig, run_hill_car
 
     start = time.perf_counter()
     if job.method == "sarsa":

@@ -81,12 +81,32 @@ def learn_hill_car_utility(env, config: HillCarConfig) -> tuple[RankSVM, list]:
     return ranker.fit(sequences), sequences
 
 
-def run_hill_car(config: HillCarConfig, progress: bool = False,
-                 record: bool = False) -> dict:
-    """Learns a utility and evaluates the greedy policy; returns a JSON-ready result.
+@dataclasses.dataclass
+class HillCarArtifacts:
+    """What a hill-car run learned and did, for recordings, figures and benchmarks.
 
-    With `record`, the result also holds ``"_artifacts"`` (the env, ranker, sequences and
-    recorded episodes) for recordings and figures; strip it before serialising.
+    Attributes:
+      env: the environment the run used.
+      ranker: the fitted utility.
+      sequences: the MSS it was ranked from.
+      episodes: the evaluation episodes (with ``states`` and ``actions`` if recorded).
+      policy: the greedy policy (`GreedyPolicy`, or `QPolicy` for ``diva-mf``).
+    """
+
+    env: object
+    ranker: object
+    sequences: list
+    episodes: list[dict]
+    policy: object
+
+
+def hill_car_run(config: HillCarConfig, progress: bool = False,
+                 record: bool = False) -> tuple[dict, HillCarArtifacts]:
+    """Learns a utility and evaluates the greedy policy.
+
+    Returns ``(result, artifacts)``: the JSON-ready result ``{"config", "episodes",
+    "summary", "timings", "utility"}`` and the `HillCarArtifacts` behind it; with
+    `record`, the artifacts' episodes hold their states and actions.
     """
     config.validate()
     env = make_hill_car(config)
@@ -118,7 +138,9 @@ def run_hill_car(config: HillCarConfig, progress: bool = False,
                     "constraints": ranker.n_constraints_},
         **extra,
     }
-    if record:
-        result["_artifacts"] = {"env": env, "ranker": ranker, "sequences": sequences,
-                                "episodes": episodes, "policy": policy}
-    return result
+    return result, HillCarArtifacts(env, ranker, sequences, episodes, policy)
+
+
+def run_hill_car(config: HillCarConfig, progress: bool = False) -> dict:
+    """The JSON-ready result of `hill_car_run` (without its artifacts)."""
+    return hill_car_run(config, progress)[0]

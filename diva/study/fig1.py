@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 
 from diva.baselines import SarsaConfig, SarsaLambda
-from diva.experiments import HillCarConfig, learn_hill_car_utility, make_hill_car
 from diva.qutility import Qutility, sample_transitions
+from diva.study.hill_car import HillCarConfig, learn_hill_car_utility, make_hill_car
 
 
 def hill_car_figure(out, friction: float = 0.01, seed: int = 0,

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import mannwhitneyu
 
-from diva.sweep import DEFAULT_DB, ResultStore
+from diva.study.sweep import DEFAULT_DB, ResultStore
 
 
 def series_label(row: dict) -> str:
@@ -80,7 +80,7 @@ def markdown_table(stats: dict) -> str:
 def optimality_table(rows: list[dict], grid=(341, 281)) -> str:
     """Mean optimality ratio (steps / the oracle's optimal steps from the run's start) per
     method and friction, over the runs that reached the goal."""
-    from diva.oracle import optimal_episodes, solve
+    from diva.study.oracle import optimal_episodes, solve
 
     labels = sorted({series_label(r) for r in rows})
     frictions = sorted({r["friction"] for r in rows})
@@ -132,6 +132,6 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
         "goal per run; a failed run counts as the time limit (1,000 steps). Two-sided "
         "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats)
         + ("\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from the "
-           "same start (`diva.oracle`, grid 341 x 281), mean over the runs that reached the "
+           "same start (`diva.study.oracle`, grid 341 x 281), mean over the runs that reached the "
            "goal (their count in brackets).\n\n" + optimality_table(rows) if oracle else ""))
     return {"figure": str(figure), "table": str(table), "runs": len(rows)}

@@ -1,0 +1,290 @@
+"""The bicycle study on both models: default, ablation, recovery, fidelity, diagnosis, model-free.
+
+    python benchmarks/bicycle_study.py default   > docs/bicycle_default.md
+    python benchmarks/bicycle_study.py ablation  > docs/bicycle_ablation.md
+    python benchmarks/bicycle_study.py recovery  > docs/bicycle_recovery.md
+    python benchmarks/bicycle_study.py fidelity  > docs/bicycle_fidelity.md
+    python benchmarks/bicycle_study.py diagnosis > docs/bicycle_diagnosis.md
+    python benchmarks/bicycle_study.py model-free > docs/bicycle_model_free.md
+
+Every run learns its own utility from fresh MSS (seeded by the run's seed) and balances
+for up to `--steps` control steps. Each part uses its own seed block, none of which was
+used while choosing the MuJoCo default (the trial that chose it used seeds 300-319):
+default 1000+, ablation 2000+, recovery 3000+, model-free 4000+, diagnosis 5000+. A
+table row names the `diva bicycle` command that reproduces it.
+"""
+
+import argparse
+import dataclasses
+import math
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+from diva import tasks
+from diva.baselines import discrete_steering
+from diva.evaluation import evaluate
+from diva.lookahead import LookAhead
+from diva.simulator import MuJoCoSimulator
+from diva.study.bicycle import BicycleConfig, default_variant, learn, run_many
+from diva.tasks.randlov import RandlovBicycle
+
+HEADER = ("| command | balanced | median steps | label truthfulness | MSS states (first "
+          "run) | wall s |\n|---|---|---|---|---|---|\n")
+
+
+def flags(config: BicycleConfig, base: BicycleConfig) -> str:
+    """The `diva bicycle` flags that turn `base` into `config`."""
+    parts = []
+    for field in dataclasses.fields(config):
+        value, default = getattr(config, field.name), getattr(base, field.name)
+        if value == default or field.name == "model":
+            continue
+        flag = "--" + field.metadata.get("flag", field.name.replace("_", "-"))
+        if isinstance(value, bool):
+            parts.append(flag if value else "--no-" + flag[2:])
+        elif value is None:
+            parts.append(f"{flag} all")
+        elif isinstance(value, tuple):
+            parts.append(f"{flag} {','.join(value)}")
+        else:
+            parts.append(f"{flag} {value:g}" if isinstance(value, float) else f"{flag} {value}")
+    return " ".join(parts)
+
+
+def command(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva") -> str:
+    base = BicycleConfig() if recipe == "paper" else default_variant(config.model)
+    extra = flags(config, base)
+    return (f"diva bicycle --model {config.model}" + (" --recipe paper" if recipe == "paper"
+                                                      else "")
+            + (f" {extra}" if extra else "") + f" --runs {runs} --seed {seed}")
+
+
+def row(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva",
+        label: str | None = None) -> str:
+    result = run_many(config, runs, seed=seed)
+    s = result["summary"]
+    text = command(config, runs, seed, recipe)
+    print(f"{text}: {s['balanced']}/{runs} ({s['wall_s']:.0f} s)", file=sys.stderr)
+    name = f"{label}: `{text}`" if label else f"`{text}`"
+    return (f"| {name} | {s['balanced']}/{runs} | {s['median_steps']:g} | "
+            f"{s['label_truthfulness']:.2f} | {result['episodes'][0]['mss_states']} | "
+            f"{s['wall_s']:.0f} |\n")
+
+
+def part_default(args, out):
+    runs, steps = args.runs or 100, args.steps or 30000
+    out(f"Runs balanced for {steps:,} control steps ({runs} runs, seeds from 1000).\n\n"
+        + HEADER)
+    for model in ("mujoco", "randlov"):
+        out(row(default_variant(model, steps=steps), runs, 1000))
+    out(row(BicycleConfig(model="mujoco", steps=steps), runs, 1000, recipe="paper",
+            label="paper's recipe"))
+
+
+def part_ablation(args, out):
+    runs, steps, seed = args.runs or 10, args.steps or 10000, 2000
+    base = default_variant("mujoco", steps=steps)
+    out(f"MuJoCo bicycle, {runs} runs of up to {steps:,} steps each (seeds from {seed}); "
+        "one change to the default per row.\n\n" + HEADER)
+    out(row(base, runs, seed, label="default"))
+    variants = [
+        ("4-D input (θ, ω, θ̇, ω̇)", dict(features=None)),
+        ("no mirror", dict(mirror=False)),
+        ("20 sequences", dict(mss=20)),
+        ("50 sequences", dict(mss=50)),
+        ("depth 1, hold 1", dict(hold=1)),
+        ("depth 1, hold 3", dict(hold=3)),
+        ("depth 2, hold 3", dict(depth=2, hold=3)),
+        ("the paper's look-ahead (depth 2, hold 1)", dict(depth=2, hold=1)),
+        ("γ 10, C 1 (the Randløv default's)", dict(gamma=10.0, C=1.0)),
+    ]
+    for label, change in variants:
+        out(row(dataclasses.replace(base, **change), runs, seed, label=label))
+
+
+def part_recovery(args, out):
+    runs, steps, seed = args.runs or 20, args.steps or 30000, 3000
+    out(f"Runs balanced for {steps:,} steps from an initial tilt ({runs} runs per cell, "
+        f"seeds from {seed}; handlebar and rates start at 0). The discrete steering "
+        "controller (`diva.baselines.discrete_steering`) uses the same 5 actions and "
+        "noise.\n\n| model | initial tilt | DIVA balanced | DIVA median steps | "
+        "steering controller balanced | command |\n|---|---|---|---|---|---|\n")
+    for model in ("mujoco", "randlov"):
+        for tilt in (2.0, 4.0, 6.0):
+            config = default_variant(model, initial_tilt=tilt, steps=steps)
+            result = run_many(config, runs, seed=seed)
+            s = result["summary"]
+            held = sum(controller_episode(model, tilt, steps, seed + k) >= steps
+                       for k in range(runs))
+            text = command(config, runs, seed)
+            print(f"{text}: {s['balanced']}/{runs}, controller {held}/{runs}",
+                  file=sys.stderr)
+            out(f"| {model} | {tilt:g}° | {s['balanced']}/{runs} | {s['median_steps']:g} | "
+                f"{held}/{runs} | `{text}` |\n")
+
+
+def controller_episode(model: str, tilt: float, steps: int, seed: int) -> int:
+    """Steps the discrete steering controller keeps the bicycle up from `tilt` degrees."""
+    state = [0.0, math.radians(tilt), 0.0, 0.0]
+    if model == "mujoco":
+        env = tasks.load("bicycle", "balance", {"random": seed, "initial_state": state,
+                                                "time_limit": (steps + 0.5) * 0.01})
+        (episode,) = evaluate(env, lambda _: discrete_steering(
+            env.task.state_vector(env.physics)), episodes=1, seed=seed)
+        return min(episode["steps"], steps)
+    bike = RandlovBicycle(seed=seed)
+    bike.state[:] = state
+    for n in range(steps):
+        bike.act(discrete_steering(bike.state))
+        if bike.fallen():
+            return n + 1
+    return steps
+
+
+def part_fidelity(args, out):
+    seconds = args.seconds
+    out(f"The passive MuJoCo bicycle: rider held at the centre, no noise, no steering "
+        f"torque, the drive servo holding the speed; start tilt 0.01 rad, up to {seconds:g} s. "
+        "The Whipple benchmark bicycle (Meijaard et al. 2007) is self-stable between its "
+        "weave speed ~4.3 m/s and capsize speed ~6.0 m/s; this model's geometry is the "
+        "benchmark's, its masses Randløv's, so its band can differ.\n\n"
+        "| speed m/s | outcome | time s | max abs tilt (rad) | abs tilt at the end (rad) | "
+        "tilt sign changes |\n|---|---|---|---|---|---|\n")
+    for speed in (1.0, 2.0, 2.78, 3.5, 4.0, 4.2, 4.5, 4.8, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0):
+        outcome, t, peak, last, crossings = passive_run(speed, seconds)
+        out(f"| {speed:g} | {outcome} | {t:.2f} | {peak:.3g} | {last:.3g} | {crossings} |\n")
+
+
+def passive_run(speed: float, seconds: float):
+    env = tasks.load("bicycle", "balance", {"noise": 0.0, "speed": speed,
+                                            "initial_state": [0.0, 0.01, 0.0, 0.0],
+                                            "time_limit": seconds + 0.005})
+    nothing = env.task.actions["nothing"]
+    time_step = env.reset()
+    tilts = [env.physics.tilt()]
+    while not time_step.last():
+        time_step = env.step(nothing)
+        tilts.append(env.physics.tilt())
+    tilts = np.array(tilts)
+    t = (len(tilts) - 1) * 0.01
+    crossings = int(np.sum(np.diff(np.sign(tilts)) != 0))
+    peak, last = float(np.max(np.abs(tilts))), float(abs(tilts[-1]))
+    if env.task.fallen(env.physics):
+        outcome = "falls" if crossings < 2 else "falls (weave)"
+    elif last < 1e-3:
+        outcome = "self-stable" if crossings < 4 else "self-stable (damped weave)"
+    elif last < 0.01:
+        outcome = "stays up, decaying"
+    else:
+        outcome = "stays up, growing" if last > 0.01 * 1.5 else "stays up"
+    return outcome, t, peak, last, crossings
+
+
+def part_diagnosis(args, out):
+    runs, seed = args.runs or 10, 5000
+    out("Why the 4-D utility fails on MuJoCo and the (ω, ω̇) one does not, measured on "
+        f"{runs} learned utilities each (seeds from {seed}), at 200 near-upright states "
+        "(θ, ω ~ U±0.02 rad, rates ~ U±0.1 rad/s). *Leaf spread*: the range of U over the "
+        "five depth-1, hold-5 look-ahead leaves when only some components of the leaves "
+        "vary (the others held at the root's), as a fraction of the full spread. *Best ω̇*: "
+        "the sign of argmax over ω̇ of U(0, ω, 0, ω̇) at ω = +0.02 rad; − (against the lean) "
+        "is what recovers, + keeps falling.\n\n"
+        "| utility input | spread, handlebar terms only | spread, tilt terms only | "
+        "runs whose best ω̇ at ω = +0.02 is − | balanced 5,000 steps |\n"
+        "|---|---|---|---|---|\n")
+    for label, features in (("4-D", None), ("(ω, ω̇)", ("tilt", "tilt_rate"))):
+        config = default_variant("mujoco", features=features, steps=5000)
+        handle, tilt, against = [], [], 0
+        for k in range(runs):
+            learned = learn(config, seed + k)
+            h, t = leaf_spread(learned, np.random.default_rng(seed + k))
+            handle.append(h)
+            tilt.append(t)
+            rates = np.linspace(-0.5, 0.5, 201)
+            probe = np.stack([np.zeros_like(rates), np.full_like(rates, 0.02),
+                              np.zeros_like(rates), rates], axis=1)
+            against += rates[np.argmax(learned.utility.decision_function(probe))] < 0
+        balanced = run_many(config, runs, seed=seed)["summary"]["balanced"]
+        out(f"| {label} | {np.median(handle):.2f} (median; {min(handle):.2f}–"
+            f"{max(handle):.2f}) | {np.median(tilt):.2f} ({min(tilt):.2f}–{max(tilt):.2f}) | "
+            f"{against}/{runs} | {balanced}/{runs} |\n")
+
+
+def leaf_spread(learned, rng, n_states: int = 200) -> tuple[float, float]:
+    env = learned.env
+    sim = MuJoCoSimulator.from_env(env)
+    lookahead = LookAhead(sim, learned.utility, depth=1, hold=5)
+    u = learned.utility.decision_function
+    ratios_h, ratios_t = [], []
+    env.reset()
+    for _ in range(n_states):
+        state = rng.uniform([-0.02, -0.02, -0.1, -0.1], [0.02, 0.02, 0.1, 0.1])
+        env.task.set_state(env.physics, state)
+        leaves = lookahead.leaf_states().copy()
+        full = np.ptp(u(leaves))
+        if full <= 0:
+            continue
+        only_h, only_t = np.repeat(state[None], len(leaves), 0), np.repeat(state[None],
+                                                                            len(leaves), 0)
+        only_h[:, [0, 2]] = leaves[:, [0, 2]]
+        only_t[:, [1, 3]] = leaves[:, [1, 3]]
+        ratios_h.append(np.ptp(u(only_h)) / full)
+        ratios_t.append(np.ptp(u(only_t)) / full)
+    return float(np.median(ratios_h)), float(np.median(ratios_t))
+
+
+def part_model_free(args, out):
+    runs, steps, seed = args.runs or 6, args.steps or 3000, 4000
+    out(f"Model-free DIVA (`--method diva-mf`): the Qutility decides with no simulator. "
+        f"{runs} runs of up to {steps:,} steps per row (seeds from {seed}); the utility "
+        "whose gains rank the pairs is the model's default. Screens first; the best "
+        "setting per model is then run longer.\n\n" + HEADER)
+    rows = {
+        "randlov": [
+            ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
+            ("mirrored, each action held 3 steps", dict(q_mirror=True, q_hold=3)),
+            ("mirrored, held 3, 20,000 pairs of 15,000 transitions (fast ranker)",
+             dict(q_mirror=True, q_hold=3, pairs=20000, transitions=15000,
+                  q_ranker="fast")),
+        ],
+        "mujoco": [
+            ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
+            ("Qutility on (ω, ω̇), mirrored, held 5", dict(q_mirror=True, q_hold=5,
+                                                          q_features=("tilt", "tilt_rate"))),
+            ("Qutility on (ω, ω̇), mirrored, held 5, 20,000 pairs (fast ranker)",
+             dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"), pairs=20000,
+                  transitions=15000, q_ranker="fast")),
+        ],
+    }
+    models = args.models.split(",")
+    for model in models:
+        for label, change in rows[model]:
+            config = default_variant(model, method="diva-mf", steps=steps, **change)
+            out(row(config, runs, seed, label=f"{model}, {label}"))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
+                                         "diagnosis", "model-free"))
+    parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
+    parser.add_argument("--steps", type=int, help="balance target (default: per part)")
+    parser.add_argument("--seconds", type=float, default=60.0,
+                        help="fidelity: simulated seconds per speed (default 60)")
+    parser.add_argument("--models", default="randlov,mujoco", help="model-free: models")
+    args = parser.parse_args()
+    out = sys.stdout.write
+    start = time.perf_counter()
+    argv = " ".join(sys.argv[1:])
+    out(f"# Bicycle: {args.part}\n\nMade by `python benchmarks/bicycle_study.py {argv}` on "
+        f"{platform.machine()} with {os.cpu_count()} cores.\n\n")
+    globals()[f"part_{args.part.replace('-', '_')}"](args, out)
+    out(f"\nWall time {time.perf_counter() - start:.0f} s.\n")
+
+
+if __name__ == "__main__":
+    main()

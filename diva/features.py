@@ -1,0 +1,69 @@
+"""Which state components a utility sees.
+
+A task names the components of its state vector (``state_names``, e.g. the bicycle's
+``("handlebar", "tilt", "handlebar_rate", "tilt_rate")``). A study may let the utility see
+only some of them: the MSS are cut to those columns before ranking, and the fitted utility
+is wrapped in `FeatureUtility`, which takes full state vectors, so the look-ahead and the
+model-free transitions keep simulating and reading the whole state. A declared symmetry
+follows the selection (`select_symmetry`).
+"""
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def state_names(task) -> tuple[str, ...]:
+    """The names of the components of `task`'s state vector (its ``state_names``)."""
+    names = getattr(task, "state_names", None)
+    if names is None:
+        raise ValueError(f"{type(task).__name__} does not name its state components "
+                         "(state_names), so no features can be selected")
+    return tuple(names)
+
+
+def feature_indices(names: Sequence[str], selected: Sequence[str] | None) -> np.ndarray:
+    """Indices of the `selected` names in `names` (all of them for None), in the order
+    given; raises ValueError naming the valid choices for an unknown or repeated name."""
+    names = tuple(names)
+    if selected is None:
+        return np.arange(len(names))
+    selected = tuple(selected)
+    if not selected:
+        raise ValueError(f"select at least one feature of {list(names)}")
+    unknown = [name for name in selected if name not in names]
+    if unknown:
+        raise ValueError(f"unknown feature(s) {unknown}; the state has {list(names)}")
+    if len(set(selected)) != len(selected):
+        raise ValueError(f"features must not repeat, got {list(selected)}")
+    return np.array([names.index(name) for name in selected])
+
+
+def select_symmetry(symmetry, indices) -> tuple[float, ...] | None:
+    """The reflection signs of the selected components (None stays None)."""
+    if symmetry is None:
+        return None
+    return tuple(float(s) for s in np.asarray(symmetry, dtype=float)[np.asarray(indices)])
+
+
+class FeatureUtility:
+    """A utility of some state components, called on full state vectors.
+
+    Args:
+      utility: a fitted ranker (or anything with `decision_function`) on the selected
+        components.
+      indices: the selected components' positions in the full state vector.
+    """
+
+    def __init__(self, utility, indices):
+        self.utility = utility
+        self.indices = np.asarray(indices, dtype=int)
+
+    def decision_function(self, states) -> np.ndarray:
+        """U of each full state ``(n, d)`` (or of one state ``(d,)``)."""
+        return self.utility.decision_function(np.asarray(states, dtype=float)[...,
+                                                                               self.indices])
+
+    def scaled_states(self, states) -> np.ndarray:
+        """The selected components in the utility's scaled coordinates."""
+        return self.utility.scaled_states(np.asarray(states, dtype=float)[..., self.indices])
