@@ -100,7 +100,7 @@ def main():
         mj, rl = median_fall(name)
         out(f"| {'uniformly random (5 actions)' if name == 'random' else '`nothing`'} | "
             f"{mj:g} | {rl:g} |\n")
-    out("\nFACTS.md reports 89.5 and 169 for Randløv's equations on other seeds; the paper "
+    out("\nAn earlier trial (other seeds) measured 89.5 and 169 on Randløv's equations; the paper "
         "says \"about 200\" for its model.\n")
     dmax, dmean, smax, smean, lost, steps, fell = contact_quality()
     out("\n## Contact over 300 s (30,000 steps) held upright by a steering PD loop\n\n")

@@ -18,7 +18,7 @@ import numpy as np
 
 import diva
 from diva import tasks
-from diva.study.bicycle import BicycleConfig, make_ranker, sample_sequences
+from diva.study.bicycle import BicycleConfig, bicycle_ranker, sample_sequences
 
 
 def main():
@@ -29,7 +29,7 @@ def main():
     # timings were first taken with; the MuJoCo default holds each action 5 steps.
     config = BicycleConfig(model="mujoco", stride=10, mirror=True)
     env = tasks.load("bicycle", "balance", {"random": 0, "time_limit": 1e9})
-    ranker = make_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
+    ranker = bicycle_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
     policy = diva.GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
     _, controls = diva.action_table(env)
     time_step = env.reset()

@@ -16,6 +16,7 @@ table row names the `diva bicycle` command that reproduces it.
 
 import argparse
 import dataclasses
+import json
 import math
 import os
 import platform
@@ -79,10 +80,29 @@ def part_default(args, out):
     runs, steps = args.runs or 100, args.steps or 30000
     out(f"Runs balanced for {steps:,} control steps ({runs} runs, seeds from 1000).\n\n"
         + HEADER)
-    for model in ("mujoco", "randlov"):
-        out(row(default_variant(model, steps=steps), runs, 1000))
+    config = default_variant("mujoco", steps=steps)
+    if args.from_json:  # the CLI's own output for exactly this command
+        with open(args.from_json) as handle:
+            result = json.load(handle)
+        if result["summary"]["runs"] != runs or result["episodes"][0]["seed"] != 1000:
+            raise SystemExit(f"{args.from_json} is not the output of that command")
+        s = result["summary"]
+        out(f"| `{command(config, runs, 1000)}` (its `--json` output) | {s['balanced']}/"
+            f"{s['runs']} | {s['median_steps']:g} | {s['label_truthfulness']:.2f} | "
+            f"{result['episodes'][0]['mss_states']} | {s['wall_s']:.0f} |\n")
+    else:
+        out(row(config, runs, 1000))
     out(row(BicycleConfig(model="mujoco", steps=steps), runs, 1000, recipe="paper",
             label="paper's recipe"))
+    cross = args.cross_runs
+    out(f"\nOne variant for both models? Each model's default on the other ({cross} runs, "
+        "seeds from 1000; Randløv's own default balanced 100/100 in "
+        "`docs/bicycle_results.md`):\n\n" + HEADER)
+    mujoco, randlov = default_variant("mujoco", steps=steps), default_variant("randlov")
+    out(row(dataclasses.replace(mujoco, model="randlov"), cross, 1000,
+            label="the MuJoCo default on Randløv's equations"))
+    out(row(dataclasses.replace(randlov, model="mujoco", steps=steps), cross, 1000,
+            label="Randløv's default on the MuJoCo bicycle"))
 
 
 def part_ablation(args, out):
@@ -173,14 +193,15 @@ def passive_run(speed: float, seconds: float):
     t = (len(tilts) - 1) * 0.01
     crossings = int(np.sum(np.diff(np.sign(tilts)) != 0))
     peak, last = float(np.max(np.abs(tilts))), float(abs(tilts[-1]))
+    weave = crossings >= 4
     if env.task.fallen(env.physics):
-        outcome = "falls" if crossings < 2 else "falls (weave)"
+        outcome = "falls (weave)" if crossings >= 2 else "falls"
     elif last < 1e-3:
-        outcome = "self-stable" if crossings < 4 else "self-stable (damped weave)"
-    elif last < 0.01:
-        outcome = "stays up, decaying"
+        outcome = "self-stable (damped weave)" if weave else "self-stable"
+    elif last > 0.01:
+        outcome = "growing weave" if weave else "slow capsize"
     else:
-        outcome = "stays up, growing" if last > 0.01 * 1.5 else "stays up"
+        outcome = "stays up, decaying"
     return outcome, t, peak, last, crossings
 
 
@@ -276,6 +297,11 @@ def main():
     parser.add_argument("--seconds", type=float, default=60.0,
                         help="fidelity: simulated seconds per speed (default 60)")
     parser.add_argument("--models", default="randlov,mujoco", help="model-free: models")
+    parser.add_argument("--cross-runs", type=int, default=20,
+                        help="default: runs of each model's default on the other model")
+    parser.add_argument("--from-json", metavar="PATH",
+                        help="default: read the MuJoCo row from the --json output of its "
+                             "`diva bicycle` command instead of rerunning it")
     args = parser.parse_args()
     out = sys.stdout.write
     start = time.perf_counter()

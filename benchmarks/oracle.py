@@ -3,6 +3,7 @@
     python benchmarks/oracle.py > docs/oracle.md
 """
 
+import os
 import platform
 import sys
 
@@ -10,6 +11,7 @@ import numpy as np
 
 from diva.baselines import SarsaConfig, SarsaLambda
 from diva.evaluation import evaluate
+from diva.metrics import kendall_tau
 from diva.study import oracle
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
@@ -26,7 +28,8 @@ def main():
     out = sys.stdout.write
     out("# Hill car: the optimal-control oracle\n\n"
         f"Made by `python benchmarks/oracle.py > docs/oracle.md` ({platform.machine()}, "
-        "2 cores). Value iteration on a grid of (position, speed) from the goal's left "
+        f"{os.cpu_count()} cores). Value iteration on a grid of (position, speed) from the "
+        "goal's left "
         "(x in [-1.2, 0.5] m, dx/dt in [-2.1, 2.1] m/s), transitions from the MuJoCo model "
         "(`mujoco.rollout`, one control step per action), bilinear interpolation; optimal "
         "steps = the oracle's greedy policy on the true model from the 20 seeded valley "
@@ -74,9 +77,9 @@ def main():
         reachable = fine_oracle.values.ravel() < oracle.TIME_LIMIT
         pick = np.random.default_rng(0).choice(np.flatnonzero(reachable), 3000, replace=False)
         taus.append((friction,
-                     oracle.kendall_tau(ranker.decision_function(visited),
+                     kendall_tau(ranker.decision_function(visited),
                                         -fine_oracle.value(visited)),
-                     oracle.kendall_tau(ranker.decision_function(grid[pick]),
+                     kendall_tau(ranker.decision_function(grid[pick]),
                                         -fine_oracle.value(grid[pick]))))
         print(f"ratios {friction}: {cells}", file=sys.stderr)
 

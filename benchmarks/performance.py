@@ -4,12 +4,13 @@
 
 Runs: benchmarks/lookahead.py, benchmarks/bicycle_speed.py, a profile of 3,000 bicycle
 control steps, one oracle solve, and the exact/fast ranker fit at 2,000 and 100,000
-constraints. About two minutes on 2 cores.
+constraints. About two minutes on a 2-core machine.
 """
 
 import cProfile
 import io
 import json
+import os
 import platform
 import pstats
 import subprocess
@@ -31,13 +32,13 @@ def run_json(script: str, *args: str) -> dict:
 def bicycle_profile(steps: int = 3000) -> str:
     import diva
     from diva import tasks
-    from diva.study.bicycle import BicycleConfig, make_ranker, sample_sequences
+    from diva.study.bicycle import BicycleConfig, bicycle_ranker, sample_sequences
 
     # The 4-D depth-2 variant (the paper's data every 10th state, mirrored) these
     # timings were first taken with; the MuJoCo default holds each action 5 steps.
     config = BicycleConfig(model="mujoco", stride=10, mirror=True)
     env = tasks.load("bicycle", "balance", {"random": 0, "time_limit": 1e9})
-    ranker = make_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
+    ranker = bicycle_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
     policy = diva.GreedyPolicy(env, ranker, depth=2)
     _, controls = diva.action_table(env)
 
@@ -51,7 +52,7 @@ def bicycle_profile(steps: int = 3000) -> str:
     profiler = cProfile.Profile()
     profiler.runcall(episode)
     stream = io.StringIO()
-    stats = pstats.Stats(profiler, stream=stream)
+    stats = pstats.Stats(profiler, stream=stream).strip_dirs()  # no machine paths in docs
     stats.sort_stats("tottime").print_stats(8)
     lines = [line for line in stream.getvalue().splitlines() if line.strip()]
     start = next(i for i, line in enumerate(lines) if "ncalls" in line)
@@ -86,7 +87,8 @@ def main():
     out = sys.stdout.write
     out("# Performance\n\n"
         "Made by `python benchmarks/performance.py > docs/PERFORMANCE.md` on "
-        f"{platform.machine()}, 2 cores, CPython {platform.python_version()}; every table "
+        f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}; "
+        "every table "
         "below names the script that produced it.\n\n"
         "## Look-ahead against the raw `mj_step` bound\n\n"
         "| task | physics steps per decision | decision µs | decisions/s | raw mj_step µs "

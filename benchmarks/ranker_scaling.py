@@ -7,6 +7,7 @@ pairs of it). Kendall τ against the exact ranker fitted on 2,000 pairs (the def
 over a 30 x 30 (position, speed) grid; policy: greedy depth 1, 20 valley starts.
 """
 
+import os
 import platform
 import sys
 import time
@@ -16,11 +17,7 @@ import numpy as np
 import diva
 from diva import tasks
 from diva.fast_ranking import FastRankSVM
-
-
-def kendall_tau(a, b):
-    i, j = np.triu_indices(len(a), k=1)
-    return float(np.mean(np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])))
+from diva.metrics import kendall_tau
 
 
 def main():
@@ -45,13 +42,14 @@ def main():
         fit = time.perf_counter() - start
         episodes = diva.evaluate(env, diva.GreedyPolicy(env, ranker), episodes=20, seed=0)
         s = diva.summarize(episodes)
-        tau = kendall_tau(ranker.decision_function(grid), u_ref)
+        tau = kendall_tau(ranker.decision_function(grid), u_ref, variant="a")
         rows.append((kind, ranker.n_constraints_, fit, tau, s))
         print(f"{kind} {ranker.n_constraints_}: {fit:.2f} s", file=sys.stderr)
     out = sys.stdout.write
     out("# Ranker scaling\n\n"
         f"Made by `python benchmarks/ranker_scaling.py > docs/ranker_scaling.md` "
-        f"({platform.machine()}, 2 cores, one used). Both rankers: γ 1, C 10, states scaled "
+        f"({platform.machine()}, {os.cpu_count()} cores, one used). Both rankers: γ 1, C 10, "
+        "states scaled "
         "to [0, 1]; FastRankSVM: 300 Nyström components, squared hinge, L-BFGS.\n\n"
         "| ranker | constraints | fit s | Kendall τ vs exact (2,000) | goal (20) | "
         "median steps |\n|---|---|---|---|---|---|\n")

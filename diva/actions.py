@@ -4,6 +4,9 @@ import itertools
 
 import numpy as np
 
+from diva.errors import InvalidInputError
+from diva.hooks import hook
+
 
 def action_table(env) -> tuple[tuple[str, ...], np.ndarray]:
     """Names and control vectors ``(n_actions, n_actuators)`` of `env`'s discrete actions.
@@ -12,7 +15,7 @@ def action_table(env) -> tuple[tuple[str, ...], np.ndarray]:
     without one (e.g. from `dm_control.suite`) gets every combination of
     ``{-1, 0, +1}`` per actuator, clipped to the action spec.
     """
-    table = getattr(env.task, "actions", None)
+    table = hook(env.task, "actions")
     if table is not None:
         names = tuple(table)
         controls = np.array([np.asarray(table[name], dtype=float) for name in names])
@@ -37,8 +40,9 @@ def state_vector(env) -> np.ndarray:
     """The state vector of `env` now: ``task.state_vector(physics)`` where the task defines
     one, else the flattened observation."""
     task, physics = env.task, env.physics
-    if hasattr(task, "state_vector"):
-        return np.asarray(task.state_vector(physics), dtype=float)
+    own = hook(task, "state_vector")
+    if own is not None:
+        return np.asarray(own(physics), dtype=float)
     return observation_vector(task.get_observation(physics))
 
 
@@ -52,6 +56,6 @@ def reflected_actions(controls, control_signs) -> np.ndarray:
     for row in mirrored:
         match = np.flatnonzero(np.all(np.isclose(controls, row), axis=1))
         if len(match) != 1:
-            raise ValueError(f"the reflected control {row} is not one action of the table")
+            raise InvalidInputError(f"the reflected control {row} is not one action of the table")
         mapping.append(int(match[0]))
     return np.array(mapping)

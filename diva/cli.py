@@ -10,6 +10,11 @@ import time
 
 import numpy as np
 
+from diva.checks import check_kappa
+from diva.errors import InvalidInputError
+from diva.fast_ranking import RANKERS
+from diva.ranking import CONSTRAINTS
+from diva.study import METHODS
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
 # Fields of BicycleConfig that `diva bicycle` sets by other means (--model picks the base).
@@ -59,13 +64,13 @@ def _add_hill_car_options(parser: argparse.ArgumentParser, defaults: HillCarConf
                              f"(default {defaults.episodes})")
     parser.add_argument("--mss-length", type=_positive_int, default=defaults.mss_length,
                         help=f"states in the MSS from the goal (default {defaults.mss_length})")
-    parser.add_argument("--constraints", choices=("sampled", "consecutive", "all"),
+    parser.add_argument("--constraints", choices=CONSTRAINTS,
                         default=defaults.constraints,
                         help=f"which MSS pairs become ranking constraints "
                              f"(default {defaults.constraints})")
-    parser.add_argument("--ranker", choices=("exact", "fast"), default=defaults.ranker,
+    parser.add_argument("--ranker", choices=RANKERS, default=defaults.ranker,
                         help="exact kernel RankSVM, or the Nyström + primal FastRankSVM "
-                             "(linear in the number of constraints)")
+                             f"(linear in the number of constraints; default {defaults.ranker})")
     parser.add_argument("--rank-pairs", type=_positive_int, default=defaults.n_pairs,
                         help=f"sampled earlier-later pairs (default {defaults.n_pairs})")
     parser.add_argument("--gamma", type=_finite_float, default=defaults.gamma,
@@ -77,13 +82,17 @@ def _add_hill_car_options(parser: argparse.ArgumentParser, defaults: HillCarConf
 
 
 def _add_model_free_options(parser: argparse.ArgumentParser, pairs: int, kappa: float) -> None:
-    parser.add_argument("--method", choices=("diva", "diva-mf"), default="diva",
-                        help="diva: model-based look-ahead; diva-mf: model-free Qutility")
+    parser.add_argument("--method", choices=METHODS, default="diva",
+                        help="diva: model-based look-ahead; diva-mf: model-free Qutility "
+                             "(default diva)")
     parser.add_argument("--pairs", type=_positive_int, default=pairs,
                         help=f"diva-mf: kappa-close transition pairs (default {pairs})")
     parser.add_argument("--kappa", type=_kappa, default=kappa,
                         help=f"diva-mf: closeness, fraction of the state diameter, in (0, 1] "
                              f"(default {kappa})")
+
+
+BICYCLE_MODELS = ("mujoco", "randlov")  # diva.study.bicycle.MODELS, checked by a test
 
 
 def _bicycle_bases() -> dict:
@@ -137,10 +146,10 @@ def _add_config_flags(parser: argparse.ArgumentParser) -> None:
 
 
 def _kappa(text: str) -> float:
-    value = _finite_float(text)
-    if not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}")
-    return value
+    try:
+        return check_kappa(_finite_float(text))
+    except InvalidInputError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -165,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(bike)
     bike.add_argument("--runs", type=_positive_int, default=1,
                       help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")
-    bike.add_argument("--model", choices=("mujoco", "randlov"), default="mujoco",
+    bike.add_argument("--model", choices=BICYCLE_MODELS, default="mujoco",
                       help="MuJoCo bicycle or Randløv's analytic equations (default mujoco)")
     bike.add_argument("--recipe", choices=("diva", "paper"), default="diva",
                       help="base setting: the model's DIVA variant or the paper's recipe "
@@ -236,7 +245,7 @@ def _oracle(args) -> int:
     try:
         n_positions, n_speeds = (int(v) for v in args.grid.lower().split("x"))
     except ValueError:
-        raise ValueError(f"--grid must look like 341x281, got {args.grid!r}") from None
+        raise InvalidInputError(f"--grid must look like 341x281, got {args.grid!r}") from None
     from diva import tasks
 
     tasks.load("hill_car", "reach_top", {"friction": args.friction})  # validates it
@@ -289,7 +298,7 @@ def _bicycle(args) -> int:
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()
     if args.rrd is not None and config.method != "diva":
-        raise ValueError("--rrd records model-based bicycle runs only (--method diva)")
+        raise InvalidInputError("--rrd records model-based bicycle runs only (--method diva)")
     print(f"diva: bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} "
           "steps ...", file=sys.stderr)
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
@@ -384,7 +393,7 @@ def main(argv=None) -> int:
             return _report(args)
         if args.command == "oracle":
             return _oracle(args)
-    except (ValueError, TypeError) as error:
+    except InvalidInputError as error:  # bad input only; a bug keeps its traceback
         print(f"diva: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

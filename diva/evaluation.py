@@ -6,10 +6,12 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from diva.actions import action_table, state_vector
+from diva.checks import check_int
+from diva.hooks import hook
 
 
 def _success(env, time_step) -> bool:
-    success = getattr(env.task, "success", None)
+    success = hook(env.task, "success")
     if success is not None:
         return bool(success(env.physics))
     # A goal task without `success`: ended by termination (discount 0), not the time limit.
@@ -28,8 +30,7 @@ def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
       the time limit), ``success`` (the task's `success(physics)`, else "terminated"),
       ``return`` and, if `record`, ``states`` ``(steps + 1, d)`` and ``actions`` ``(steps,)``.
     """
-    if isinstance(episodes, bool) or not isinstance(episodes, int | np.integer) or episodes < 1:
-        raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
+    episodes = check_int("episodes", episodes)
     _, controls = action_table(env)
     results = []
     for i in tqdm(range(episodes), desc="episodes", disable=not progress, leave=False):

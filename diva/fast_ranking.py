@@ -16,10 +16,15 @@ same `decision_function`.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 from scipy.optimize import minimize
+from sklearn.exceptions import NotFittedError
 from sklearn.kernel_approximation import Nystroem
 
+from diva.checks import check_choice
 from diva.ranking import RankSVM
 
 
@@ -33,6 +38,10 @@ class FastRankSVM(RankSVM):
     Attributes:
       feature_map_: the fitted `Nystroem` map on scaled states.
       coef_: ``(n_components,)`` primal weights; ``U(x) = phi(x) . coef_``.
+      support_vectors_, dual_coef_: the same utility as a kernel expansion, as `RankSVM`
+        has it: ``U(x) = sum_j dual_coef_[j] k(x, support_vectors_[j])`` over the
+        landmarks (equal to ``phi(x) . coef_`` up to rounding; `decision_function` uses
+        the latter).
       n_iter_: L-BFGS iterations used.
     """
 
@@ -49,7 +58,7 @@ class FastRankSVM(RankSVM):
         points = z[used]
         b, w = inverse[: len(better)], inverse[len(better):]
         components = min(int(self.n_components), len(points))
-        self.feature_map_ = Nystroem(gamma=self.gamma, n_components=components,
+        self.feature_map_ = Nystroem(gamma=self.gamma_, n_components=components,
                                      random_state=self.random_state).fit(points)
         phi = self.feature_map_.transform(points)
         count = len(points)
@@ -66,6 +75,11 @@ class FastRankSVM(RankSVM):
                           options={"maxiter": int(self.max_iter), "gtol": 1e-6})
         self.coef_ = result.x
         self.n_iter_ = int(result.nit)
+        self._expand()
+
+    def _expand(self) -> None:
+        self.support_vectors_ = self.feature_map_.components_
+        self.dual_coef_ = self.feature_map_.normalization_.T @ self.coef_
 
     def decision_function(self, states) -> np.ndarray:
         """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
@@ -74,5 +88,49 @@ class FastRankSVM(RankSVM):
             return self.decision_function(x[None, :])[0]
         return self.feature_map_.transform(self._scaled(x)) @ self.coef_
 
-    def save(self, path) -> None:  # the Nyström map would need its own format
-        raise NotImplementedError("FastRankSVM cannot be saved yet; use RankSVM.save")
+    def save(self, path) -> None:
+        """Writes the fitted utility to an ``.npz`` file (the Nyström map's landmarks and
+        normalisation, the weights, the scaling; parameters as JSON inside)."""
+        if not hasattr(self, "coef_"):
+            raise NotFittedError("cannot save an unfitted FastRankSVM")
+        m = self.feature_map_
+        np.savez(path, params=np.array(json.dumps(self._json_params())),
+                 components=m.components_, normalization=m.normalization_,
+                 component_indices=m.component_indices_, coef=self.coef_,
+                 scale_offset=self.scale_offset_, scale_factor=self.scale_factor_,
+                 n_constraints=self.n_constraints_, n_iter=self.n_iter_)
+
+    @classmethod
+    def load(cls, path) -> FastRankSVM:
+        """Reads a utility written by `save` (``allow_pickle=False``); its
+        `decision_function` equals the saved one's exactly."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            ranker = cls(**json.loads(str(data["params"])))
+            components = data["components"]
+            m = Nystroem(gamma=float(ranker.gamma), n_components=len(components),
+                         random_state=ranker.random_state)
+            m.components_ = components
+            m.normalization_ = data["normalization"]
+            m.component_indices_ = data["component_indices"]
+            m.n_features_in_ = components.shape[1]
+            m._n_features_out = len(components)
+            ranker.feature_map_ = m
+            ranker.coef_ = data["coef"]
+            ranker.scale_offset_ = data["scale_offset"]
+            ranker.scale_factor_ = data["scale_factor"]
+            ranker.n_constraints_ = int(data["n_constraints"])
+            ranker.n_iter_ = int(data["n_iter"])
+        ranker.gamma_ = float(ranker.gamma)
+        ranker.n_features_in_ = len(ranker.scale_offset_)
+        ranker._expand()
+        return ranker
+
+
+RANKERS = ("exact", "fast")
+
+
+def make_ranker(kind: str, **params) -> RankSVM:
+    """An unfitted ranker: ``"exact"`` (`RankSVM`) or ``"fast"`` (`FastRankSVM`), with the
+    shared parameters `params` (gamma, C, constraints, n_pairs, random_state, ...)."""
+    check_choice("ranker", kind, RANKERS)
+    return (RankSVM if kind == "exact" else FastRankSVM)(**params)

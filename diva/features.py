@@ -12,13 +12,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from diva.errors import InvalidInputError
+
 
 def state_names(task) -> tuple[str, ...]:
     """The names of the components of `task`'s state vector (its ``state_names``)."""
     names = getattr(task, "state_names", None)
     if names is None:
-        raise ValueError(f"{type(task).__name__} does not name its state components "
-                         "(state_names), so no features can be selected")
+        raise InvalidInputError(f"{type(task).__name__} does not name its state components "
+                                "(state_names), so no features can be selected")
     return tuple(names)
 
 
@@ -30,12 +32,12 @@ def feature_indices(names: Sequence[str], selected: Sequence[str] | None) -> np.
         return np.arange(len(names))
     selected = tuple(selected)
     if not selected:
-        raise ValueError(f"select at least one feature of {list(names)}")
+        raise InvalidInputError(f"select at least one feature of {list(names)}")
     unknown = [name for name in selected if name not in names]
     if unknown:
-        raise ValueError(f"unknown feature(s) {unknown}; the state has {list(names)}")
+        raise InvalidInputError(f"unknown feature(s) {unknown}; the state has {list(names)}")
     if len(set(selected)) != len(selected):
-        raise ValueError(f"features must not repeat, got {list(selected)}")
+        raise InvalidInputError(f"features must not repeat, got {list(selected)}")
     return np.array([names.index(name) for name in selected])
 
 

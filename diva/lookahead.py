@@ -10,6 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from diva.checks import check_int
 from diva.simulator import MuJoCoSimulator, Simulator
 
 Utility = Callable[[np.ndarray], np.ndarray]
@@ -41,10 +42,7 @@ class LookAhead:
     """
 
     def __init__(self, simulator: Simulator, utility, depth: int = 1, hold: int = 1):
-        if not isinstance(depth, int | np.integer) or depth < 1:
-            raise ValueError(f"depth must be an integer >= 1, got {depth!r}")
-        if not isinstance(hold, int | np.integer) or hold < 1:
-            raise ValueError(f"hold must be an integer >= 1, got {hold!r}")
+        depth, hold = check_int("depth", depth), check_int("hold", hold)
         self.simulator = simulator
         self.utility = as_utility(utility)
         self.depth = int(depth)

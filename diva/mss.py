@@ -13,14 +13,10 @@ from collections.abc import Callable
 import numpy as np
 
 from diva.actions import action_table
-from diva.simulator import MuJoCoSimulator
-
-
-def check_positive_int(name: str, value, minimum: int = 1) -> int:
-    """`value` as an int, or ValueError naming `name` unless it is an integer >= minimum."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+from diva.checks import check_int
+from diva.errors import InvalidInputError
+from diva.hooks import hook
+from diva.simulator import MuJoCoSimulator, preserved
 
 
 def set_start(env, start, rng: np.random.Generator) -> None:
@@ -31,29 +27,27 @@ def set_start(env, start, rng: np.random.Generator) -> None:
         task.random.seed(int(rng.integers(2**31)))
         env.reset()
         return
-    if not hasattr(task, "set_state"):
-        raise ValueError(
-            f"start={start!r} needs a task with set_state(physics, state); "
-            f"{type(task).__name__} has none, use start='reset'")
+    set_state = hook(task, "set_state", needed_for=f"start={start!r} (else use 'reset')")
     if callable(start):
         state = start(rng)
     elif isinstance(start, str):
         if start == "target":
-            state = task.target_state
+            state = hook(task, "target_state", needed_for="start='target'")
         elif start == "random":
-            state = task.random_state(rng)
+            state = hook(task, "random_state", needed_for="start='random'")(rng)
         else:
-            raise ValueError(
+            raise InvalidInputError(
                 f"start must be 'target', 'random', 'reset' or a state vector, got {start!r}")
     else:
         state = np.asarray(start, dtype=float)
     with physics.reset_context():
-        task.set_state(physics, state)
+        set_state(physics, state)
 
 
 def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int = "neutral",
                      start="target", seed: int | np.random.Generator | None = 0,
-                     stride: int = 1, stop_on_termination: bool = False) -> list[np.ndarray]:
+                     stride: int = 1, stop_on_termination: bool = False,
+                     simulator: MuJoCoSimulator | None = None) -> list[np.ndarray]:
     """Generates `n` Murphy State Sequences on `env`'s physics.
 
     The actions go through the task's `before_step` (so task noise, e.g. the bicycle's
@@ -71,6 +65,8 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
       stride: control steps between recorded states.
       stop_on_termination: end a sequence early when the task terminates (e.g. a fall);
         such a sequence keeps its terminal state and may be shorter than `length`.
+      simulator: the environment's simulator, built with ``through_task=True``, if the
+        caller already has one (else one is built here).
 
     Returns:
       A list of ``(length, d)`` arrays of state vectors, earlier = better. The
@@ -78,19 +74,15 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
     """
     names, _ = action_table(env)
     action = behaviour_index(behaviour, names)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    sim = MuJoCoSimulator.from_env(env, through_task=True)
-    saved = sim.new_buffer()
-    sim.save(saved)
+    rng = np.random.default_rng(seed)  # passes a Generator through
+    sim = MuJoCoSimulator.from_env(env, through_task=True) if simulator is None else simulator
     terminated = None
     if stop_on_termination:
         def terminated():
             return env.task.get_termination(env.physics) is not None
-    try:
+    with preserved(sim):
         return simulate_sequences(sim, lambda rng: set_start(env, start, rng), n, length,
                                   action, rng, stride=stride, terminated=terminated)
-    finally:
-        sim.restore(saved)
 
 
 def behaviour_index(behaviour, names) -> int | None:
@@ -99,13 +91,10 @@ def behaviour_index(behaviour, names) -> int | None:
         if behaviour == "random":
             return None
         if behaviour not in names:
-            raise ValueError(
+            raise InvalidInputError(
                 f"behaviour must be 'random' or an action of {list(names)}, got {behaviour!r}")
         return names.index(behaviour)
-    if isinstance(behaviour, bool) or not isinstance(behaviour, int | np.integer) \
-            or not 0 <= behaviour < len(names):
-        raise ValueError(f"behaviour index must be in [0, {len(names)}), got {behaviour!r}")
-    return int(behaviour)
+    return check_int("behaviour index", behaviour, 0, len(names) - 1)
 
 
 def simulate_sequences(sim, reset: Callable, n: int, length: int, action: int | None,
@@ -116,9 +105,9 @@ def simulate_sequences(sim, reset: Callable, n: int, length: int, action: int | 
     (or uniformly random actions if None) is applied with ``step(action)`` (default
     ``sim.step``), recording every `stride`-th state until `length` states or
     ``terminated()``."""
-    n = check_positive_int("n", n, 1)
-    length = check_positive_int("length", length, 2)
-    stride = check_positive_int("stride", stride, 1)
+    n = check_int("n", n, 1)
+    length = check_int("length", length, 2)
+    stride = check_int("stride", stride, 1)
     step = sim.step if step is None else step
     sequences = []
     for _ in range(n):

@@ -31,10 +31,11 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import NotFittedError
 
 from diva.actions import action_table, state_vector
+from diva.checks import check_int, check_kappa
+from diva.errors import InvalidInputError
 from diva.lookahead import as_utility
-from diva.mss import check_positive_int, set_start
-from diva.ranking import RankSVM
-from diva.simulator import MuJoCoSimulator
+from diva.mss import set_start
+from diva.simulator import MuJoCoSimulator, preserved
 
 
 @dataclasses.dataclass
@@ -58,25 +59,23 @@ class Transitions:
 
 
 def sample_transitions(env, n: int, start="random", late: bool = False,
-                       seed: int | np.random.Generator | None = 0) -> Transitions:
+                       seed: int | np.random.Generator | None = 0,
+                       simulator: MuJoCoSimulator | None = None) -> Transitions:
     """`n` transitions of uniformly random actions from `start` states (``"random"``: the
     task's `random_state`; or a callable ``rng -> state``) on `env`'s physics, through
-    the task (its action noise applies). The physics is restored afterwards."""
-    sim = MuJoCoSimulator.from_env(env, through_task=True)
-    saved = sim.new_buffer()
-    sim.save(saved)
-    try:
+    the task (its action noise applies; `simulator`, if given, must be built with
+    ``through_task=True``). The physics is restored afterwards."""
+    sim = MuJoCoSimulator.from_env(env, through_task=True) if simulator is None else simulator
+    with preserved(sim):
         return transitions_from_simulator(sim, lambda rng: set_start(env, start, rng), n,
                                           late=late, seed=seed)
-    finally:
-        sim.restore(saved)
 
 
 def transitions_from_simulator(sim, reset, n: int, late: bool = False, step=None,
                                seed: int | np.random.Generator | None = 0) -> Transitions:
     """`n` transitions on any `Simulator`: ``reset(rng)`` sets a start state, then uniformly
     random actions are applied with ``step(action)`` (default ``sim.step``)."""
-    n = check_positive_int("n", n)
+    n = check_int("n", n)
     rng = np.random.default_rng(seed)  # passes a Generator through
     step = sim.step if step is None else step
     columns: dict[str, list] = {k: [] for k in ("s", "a", "s1", "a1", "s2")}
@@ -106,8 +105,8 @@ def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
     is one transition. Each action is applied for `hold` control steps (its outcome is
     then the state `hold` steps later). Suits tasks whose random states would rarely be
     κ-close (the bicycle)."""
-    n = check_positive_int("n", n)
-    hold = check_positive_int("hold", hold)
+    n = check_int("n", n)
+    hold = check_int("hold", hold)
     rng = np.random.default_rng(seed)
     step = sim.step if step is None else step
     states, actions = [], []
@@ -150,12 +149,11 @@ def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
     would reject ~10^6 draws per pair). Returns ``(i, j, stats)``; `stats` counts the
     candidate pairs and the rejected (too far) ones.
     """
-    n_pairs = check_positive_int("n_pairs", n_pairs)
-    if not (isinstance(kappa, int | float) and 0.0 < kappa <= 1.0):
-        raise ValueError(f"kappa must be a number in (0, 1], got {kappa!r}")
+    n_pairs = check_int("n_pairs", n_pairs)
+    kappa = check_kappa(kappa)
     z = np.asarray(states, dtype=float) if scale is None else scale(np.asarray(states, float))
     if len(z) < 2:
-        raise ValueError(f"need at least 2 transitions to pair, got {len(z)}")
+        raise InvalidInputError(f"need at least 2 transitions to pair, got {len(z)}")
     rng = np.random.default_rng() if rng is None else rng
     diameter = float(pdist(z).max()) if len(z) <= 6000 else _approx_diameter(z)
     radius = kappa * diameter
@@ -164,7 +162,7 @@ def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
     close = close[np.linalg.norm(z[close[:, 0]] - z[close[:, 1]], axis=1) < radius]
     candidates = len(z) * (len(z) - 1) // 2
     if len(close) < n_pairs:
-        raise ValueError(
+        raise InvalidInputError(
             f"only {len(close)} transition pairs are within kappa={kappa} of the diameter "
             f"(of {candidates}); need n_pairs={n_pairs}: raise kappa or sample more "
             "transitions")
@@ -252,34 +250,33 @@ class Qutility(BaseEstimator):
 
     def _check_mirror(self, d: int) -> None:
         if (self.symmetry is None) != (self.action_map is None):
-            raise ValueError("symmetry and action_map go together (give both or neither)")
+            raise InvalidInputError("symmetry and action_map go together (give both or neither)")
         if self.symmetry is None:
             self.signs_ = self.mirror_actions_ = None
             return
         signs = np.asarray(self.symmetry, dtype=float)
         if signs.shape != (d,) or not np.all(np.abs(signs) == 1.0):
-            raise ValueError(f"symmetry must be {d} signs (+1/-1), got {self.symmetry!r}")
+            raise InvalidInputError(f"symmetry must be {d} signs (+1/-1), got {self.symmetry!r}")
         mapping = np.asarray(self.action_map, dtype=int)
         if sorted(mapping.tolist()) != list(range(self.n_actions)) \
                 or not np.array_equal(mapping[mapping], np.arange(self.n_actions)):
-            raise ValueError(f"action_map must be an involution of range({self.n_actions}), "
+            raise InvalidInputError(
+                f"action_map must be an involution of range({self.n_actions}), "
                              f"got {self.action_map!r}")
         self.signs_, self.mirror_actions_ = signs, mapping
 
     def fit(self, transitions: Transitions, utility) -> Qutility:
         """Ranks κ-close transition pairs by the gain of `utility` (a fitted ranker, whose
         state scaling also measures closeness, or any batch utility)."""
-        from diva.fast_ranking import FastRankSVM
+        from diva.fast_ranking import make_ranker  # (fast_ranking imports this module's peers)
 
-        check_positive_int("n_actions", self.n_actions)
-        if self.ranker not in ("exact", "fast"):
-            raise ValueError(f"ranker must be 'exact' or 'fast', got {self.ranker!r}")
+        check_int("n_actions", self.n_actions)
         if len(transitions) < 2:
-            raise ValueError(f"need at least 2 transitions, got {len(transitions)}")
+            raise InvalidInputError(f"need at least 2 transitions, got {len(transitions)}")
         actions = np.asarray(transitions.actions)
         if actions.min() < 0 or actions.max() >= self.n_actions:
-            raise ValueError(f"actions must be in [0, {self.n_actions}), got "
-                             f"[{actions.min()}, {actions.max()}]")
+            raise InvalidInputError(f"actions must be in [0, {self.n_actions}), got "
+                                    f"[{actions.min()}, {actions.max()}]")
         d = transitions.states.shape[1]
         self.features_ = (np.arange(d) if self.features is None
                           else np.asarray(self.features, dtype=int))
@@ -305,9 +302,8 @@ class Qutility(BaseEstimator):
         lo, hi = view.min(axis=0), view.max(axis=0)
         self.state_offset_ = lo
         self.state_factor_ = 1.0 / np.where(hi > lo, hi - lo, 1.0)
-        kind = RankSVM if self.ranker == "exact" else FastRankSVM
-        self.ranker_ = kind(gamma=self.gamma, C=self.C, scale=None,
-                            random_state=self.random_state)
+        self.ranker_ = make_ranker(self.ranker, gamma=self.gamma, C=self.C, scale=None,
+                                   random_state=self.random_state)
         self.ranker_.fit_pairs(self._inputs(b_states, b_actions),
                                self._inputs(w_states, w_actions))
         return self
@@ -341,8 +337,8 @@ class QPolicy:
     def __init__(self, env, qutility: Qutility):
         names, _ = action_table(env)
         if len(names) != qutility.n_actions:
-            raise ValueError(f"the Qutility has {qutility.n_actions} actions, the task "
-                             f"{len(names)}")
+            raise InvalidInputError(f"the Qutility has {qutility.n_actions} actions, the task "
+                                    f"{len(names)}")
         self.env = env
         self.qutility = qutility
 
@@ -358,13 +354,9 @@ def model_based_agreement(env, qutility: Qutility, utility, states) -> float:
 
     sim = MuJoCoSimulator.from_env(env)
     lookahead = LookAhead(sim, utility, depth=1)
-    saved = sim.new_buffer()
-    sim.save(saved)
     agree = 0
-    try:
+    with preserved(sim):
         for state in states:
             env.task.set_state(env.physics, state)
             agree += int(lookahead.best_action() == qutility.best_actions(state[None])[0])
-    finally:
-        sim.restore(saved)
     return agree / len(states)

@@ -24,7 +24,10 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import NotFittedError
 from sklearn.svm import SVC
 
-_CONSTRAINTS = ("sampled", "consecutive", "all")
+from diva.checks import check_choice, check_int, check_real
+from diva.errors import InvalidInputError
+
+CONSTRAINTS = ("sampled", "consecutive", "all")
 # The libsvm problem holds every constraint twice (see above): a (2p)^2 float64 Gram
 # matrix, built with two temporaries of that size. 6,000 constraints (symmetry copies
 # included) = 1.2 GB each, about 3.5 GB at the peak.
@@ -36,17 +39,18 @@ def _check_sequences(sequences) -> list[np.ndarray]:
         sequences = [sequences]
     sequences = [np.asarray(seq, dtype=float) for seq in sequences]
     if not sequences:
-        raise ValueError("need at least one sequence, got none")
+        raise InvalidInputError("need at least one sequence, got none")
     dims = {seq.shape[1] if seq.ndim == 2 else None for seq in sequences}
     if None in dims or len(dims) != 1:
-        raise ValueError(
+        raise InvalidInputError(
             f"sequences must be 2-D (length, d) arrays of one d, got shapes "
             f"{[seq.shape for seq in sequences]}")
     for i, seq in enumerate(sequences):
         if len(seq) < 2:
-            raise ValueError(f"sequence {i} has {len(seq)} state(s); an MSS needs at least 2")
+            raise InvalidInputError(
+                f"sequence {i} has {len(seq)} state(s); an MSS needs at least 2")
         if not np.all(np.isfinite(seq)):
-            raise ValueError(f"sequence {i} holds NaN or infinite states")
+            raise InvalidInputError(f"sequence {i} holds NaN or infinite states")
     return sequences
 
 
@@ -72,7 +76,7 @@ def sequence_pairs(lengths, constraints: str = "sampled", n_pairs: int = 2000,
         worse = np.concatenate([o + j for o, (_, j) in zip(offsets, parts, strict=True)])
         return better, worse
     if constraints != "sampled":
-        raise ValueError(f"constraints must be one of {_CONSTRAINTS}, got {constraints!r}")
+        raise InvalidInputError(f"constraints must be one of {CONSTRAINTS}, got {constraints!r}")
     rng = np.random.default_rng() if rng is None else rng
     # Uniform over all within-sequence pairs: a sequence in proportion to its pair count,
     # then two distinct positions in it. Repeated pairs are dropped (first draw kept) and
@@ -149,34 +153,29 @@ class RankSVM(BaseEstimator):
         better = np.asarray(better, dtype=float)
         worse = np.asarray(worse, dtype=float)
         if better.ndim != 2 or better.shape != worse.shape or len(better) == 0:
-            raise ValueError(
+            raise InvalidInputError(
                 f"better and worse must be non-empty (p, d) arrays of one shape, got "
                 f"{better.shape} and {worse.shape}")
         if not (np.all(np.isfinite(better)) and np.all(np.isfinite(worse))):
-            raise ValueError("better/worse hold NaN or infinite states")
+            raise InvalidInputError("better/worse hold NaN or infinite states")
         p = len(better)
         return self._fit_indexed(np.concatenate([better, worse]), np.arange(p), p + np.arange(p))
 
     def _check_params(self) -> None:
-        if not (isinstance(self.gamma, int | float) and self.gamma > 0):
-            raise ValueError(f"gamma must be a number > 0, got {self.gamma!r}")
-        if not (isinstance(self.C, int | float) and self.C > 0):
-            raise ValueError(f"C must be a number > 0, got {self.C!r}")
-        if self.constraints not in _CONSTRAINTS:
-            raise ValueError(
-                f"constraints must be one of {_CONSTRAINTS}, got {self.constraints!r}")
-        if isinstance(self.n_pairs, bool) or not isinstance(self.n_pairs, int | np.integer) \
-                or self.n_pairs < 1:
-            raise ValueError(f"n_pairs must be an integer >= 1, got {self.n_pairs!r}")
-        if self.scale not in ("minmax", None):
-            raise ValueError(f"scale must be 'minmax' or None, got {self.scale!r}")
+        # What fit uses is stored with a trailing underscore: set_params after fit does
+        # not change the fitted utility.
+        self.gamma_ = check_real("gamma", self.gamma, 0.0, low_open=True)
+        check_real("C", self.C, 0.0, low_open=True)
+        check_choice("constraints", self.constraints, CONSTRAINTS)
+        check_int("n_pairs", self.n_pairs)
+        check_choice("scale", self.scale, ("minmax", None))
 
     def _fit_indexed(self, states: np.ndarray, better: np.ndarray, worse: np.ndarray):
         n = len(states)
         if self.symmetry is not None:
             signs = np.asarray(self.symmetry, dtype=float)
             if signs.shape != (states.shape[1],) or not np.all(np.abs(signs) == 1.0):
-                raise ValueError(
+                raise InvalidInputError(
                     f"symmetry must be {states.shape[1]} signs (+1/-1), got {self.symmetry!r}")
             states = np.concatenate([states, states * signs])
             better = np.concatenate([better, better + n])
@@ -198,7 +197,7 @@ class RankSVM(BaseEstimator):
         mirroring)."""
         p = len(better)
         if p > _MAX_EXACT_PAIRS:
-            raise ValueError(
+            raise InvalidInputError(
                 f"{p} ranking constraints is too many for the exact kernel RankSVM "
                 f"(max {_MAX_EXACT_PAIRS}, symmetry copies included); use "
                 f"constraints='sampled' with fewer n_pairs")
@@ -255,7 +254,7 @@ class RankSVM(BaseEstimator):
         z = x * self.scale_factor_ - self._offset_scaled
         sq = (z * z).sum(axis=1)[:, None] + self._sv_sq - 2.0 * (z @ self._sv_t)
         np.maximum(sq, 0.0, out=sq)
-        sq *= -self.gamma
+        sq *= -self.gamma_
         np.exp(sq, out=sq)
         return sq @ self.dual_coef_
 
@@ -267,7 +266,7 @@ class RankSVM(BaseEstimator):
                 f"this {type(self).__name__} is not fitted yet; call fit or fit_pairs first")
         x = np.asarray(states, dtype=float)
         if x.ndim not in (1, 2) or x.shape[-1] != self.n_features_in_:
-            raise ValueError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
+            raise InvalidInputError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
         return x
 
     def _scaled(self, states: np.ndarray) -> np.ndarray:
@@ -282,7 +281,7 @@ class RankSVM(BaseEstimator):
     def _kernel(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
         sq = (x * x).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (x @ z.T)
         np.maximum(sq, 0.0, out=sq)
-        return np.exp(-self.gamma * sq)
+        return np.exp(-self.gamma_ * sq)
 
     def _prepare(self) -> None:
         """Derived arrays of the fitted utility for fast scoring."""
@@ -295,13 +294,21 @@ class RankSVM(BaseEstimator):
         """Writes the fitted utility to an ``.npz`` file (parameters as JSON inside)."""
         if not hasattr(self, "dual_coef_"):
             raise NotFittedError("cannot save an unfitted RankSVM")
-        params = self.get_params()
-        if params["symmetry"] is not None:
-            params["symmetry"] = [float(v) for v in params["symmetry"]]
-        np.savez(path, params=np.array(json.dumps(params)),
+        np.savez(path, params=np.array(json.dumps(self._json_params())),
                  support_vectors=self.support_vectors_, dual_coef=self.dual_coef_,
                  scale_offset=self.scale_offset_, scale_factor=self.scale_factor_,
                  n_constraints=self.n_constraints_)
+
+    def _json_params(self) -> dict:
+        """`get_params` as JSON-ready values (NumPy scalars and sequences converted)."""
+        params = {}
+        for key, value in self.get_params().items():
+            if isinstance(value, np.generic):
+                value = value.item()
+            elif isinstance(value, tuple | list | np.ndarray):
+                value = [float(v) for v in value]
+            params[key] = value
+        return params
 
     @classmethod
     def load(cls, path) -> RankSVM:
@@ -313,6 +320,7 @@ class RankSVM(BaseEstimator):
             ranker.scale_offset_ = data["scale_offset"]
             ranker.scale_factor_ = data["scale_factor"]
             ranker.n_constraints_ = int(data["n_constraints"])
+        ranker.gamma_ = float(ranker.gamma)
         ranker.n_features_in_ = ranker.support_vectors_.shape[1]
         ranker._prepare()
         return ranker

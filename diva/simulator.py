@@ -5,13 +5,18 @@ it, apply a discrete action for a number of control steps, and read the state ve
 Anything with these five members can stand in for MuJoCo (e.g. an analytic model).
 """
 
+import contextlib
 import math
+from collections.abc import Iterator
 from typing import Protocol
 
 import mujoco
 import numpy as np
+from dm_control.rl import control
 
 from diva.actions import action_table, observation_vector
+from diva.errors import InvalidInputError
+from diva.hooks import hook
 
 # Everything mj_step reads (qpos, qvel, act, warm-start, ctrl, applied forces, mocap,
 # eq_active, time, ...). mjSTATE_FULLPHYSICS would miss ctrl and the warm-start.
@@ -42,6 +47,17 @@ class Simulator(Protocol):
         """The state vector of the current state (raises on NaN)."""
 
 
+@contextlib.contextmanager
+def preserved(simulator: Simulator) -> Iterator[Simulator]:
+    """Restores `simulator`'s current state on exit, however the work inside moved it."""
+    saved = simulator.new_buffer()
+    simulator.save(saved)
+    try:
+        yield simulator
+    finally:
+        simulator.restore(saved)
+
+
 class PhysicsDivergenceError(RuntimeError):
     """The simulation produced NaN/inf, or MuJoCo reported an unstable state."""
 
@@ -69,22 +85,22 @@ class MuJoCoSimulator:
                  through_task: bool = False):
         controls = np.asarray(controls, dtype=float)
         if controls.ndim != 2 or controls.shape[1] != physics.model.nu:
-            raise ValueError(
+            raise InvalidInputError(
                 f"controls must have shape (n_actions, {physics.model.nu}), got {controls.shape}")
         if n_sub_steps < 1:
-            raise ValueError(f"n_sub_steps must be >= 1, got {n_sub_steps}")
+            raise InvalidInputError(f"n_sub_steps must be >= 1, got {n_sub_steps}")
         self.physics = physics
         self.controls = controls
         self.n_actions = len(controls)
         self.n_sub_steps = int(n_sub_steps)
         self.task = task
         if through_task and task is None:
-            raise ValueError("through_task=True needs the task")
+            raise InvalidInputError("through_task=True needs the task")
         self.through_task = bool(through_task)
         self._model = physics.model.ptr
         self._data = physics.data.ptr
         self._state_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
-        self._fast_state = task is not None and hasattr(task, "state_vector")
+        self._fast_state = task is not None and hook(task, "state_vector") is not None
         # dm_control's legacy step finishes a step begun by the previous one, so it needs the
         # derived quantities of the current state; recompute them after a restore.
         self._forward_on_restore = bool(getattr(physics, "legacy_step", True))
@@ -96,7 +112,8 @@ class MuJoCoSimulator:
         """The simulator of a dm_control `Environment`, with its discrete action table."""
         _, controls = action_table(env)
         physics = env.physics
-        n_sub_steps = round(env.control_timestep() / physics.model.opt.timestep)
+        # dm_control's own check that the control step is a whole number of physics steps.
+        n_sub_steps = control.compute_n_steps(env.control_timestep(), physics.timestep())
         return cls(physics, controls, n_sub_steps, task=env.task, through_task=through_task)
 
     def new_buffer(self) -> np.ndarray:

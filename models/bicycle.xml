@@ -86,6 +86,13 @@
     </body>
   </worldbody>
 
+  <keyframe>
+    <!-- The episode start: upright at the origin, heading +x, rolling at R&A's 10 km/h
+         (frame 2.778 m/s, both wheels 8.170 rad/s); tasks/bicycle.py sets the same state
+         (tests/test_bicycle_variant.py checks they agree). -->
+    <key name="upright" qpos="0 0 0 1 0 0 0 0 0 0 0" qvel="2.777778 0 0 0 0 0 8.169935 0 8.169935 0"/>
+  </keyframe>
+
   <actuator>
     <!-- R&A torque on the handlebar, T in {-2, 0, 2} N m. -->
     <motor name="steer" joint="steer" gear="1" ctrllimited="true" ctrlrange="-2 2"/>

@@ -10,9 +10,10 @@
   Units: SI (m, s, kg, N).
 -->
 <mujoco model="hill_car">
+  <compiler angle="radian"/>
   <!-- dt 0.002 s with implicitfast: over 1,000 control steps at zero friction the
        mechanical energy drifts < 0.5 % (docs/hill_car_calibration.md). At dt 0.01 the
-       soft equality drained ~66 % of the energy (../shared/FACTS.md). -->
+       soft equality drained ~66 % of the energy (docs/facts.md). -->
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81"/>
 
   <default>
@@ -47,10 +48,16 @@
   <equality>
     <!-- z = a0 + a1 x + a2 x^2 + a3 x^3 + a4 x^4 (m); coefficients from the fit above.
          solref 0.004 s (= 2 dt, the stiffest MuJoCo allows), damping ratio 0.5: stiffer
-         or less damped settings blew up, the default drained energy (FACTS.md). -->
+         or less damped settings blew up, the default drained energy (docs/facts.md). -->
     <joint name="track" joint1="z" joint2="x" solref="0.004 0.5"
            polycoef="-0.006617694789514658 0.28960162750996193 0.08734015846158703 -0.3521133562086811 -0.15928934822707216"/>
   </equality>
+
+  <keyframe>
+    <!-- The goal at rest (the task's target_state, where the paper's MSS starts):
+         x = 0.5 m on the track, z = p(0.5) = 0.1060484 m. -->
+    <key name="goal" qpos="0.5 0.1060484" qvel="0 0"/>
+  </keyframe>
 
   <actuator>
     <!-- Engine: a horizontal force of +-1.25 N (ctrl in [-1, 1] times gear). Calibrated

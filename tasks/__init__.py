@@ -1,5 +1,6 @@
 """dm_control domains of diva-rl and their registry, mirroring `dm_control.suite.load`."""
 
+from diva.errors import InvalidInputError
 from diva.tasks import bicycle, hill_car
 
 _DOMAINS = {"hill_car": hill_car, "bicycle": bicycle}
@@ -26,10 +27,10 @@ def load(domain, task, task_kwargs=None, environment_kwargs=None):
         parameter out of its range.
     """
     if domain not in _DOMAINS:
-        raise ValueError(f"unknown domain {domain!r}; valid domains: {sorted(_DOMAINS)}")
+        raise InvalidInputError(f"unknown domain {domain!r}; valid domains: {sorted(_DOMAINS)}")
     suite = _DOMAINS[domain].SUITE
     if task not in suite:
-        raise ValueError(
+        raise InvalidInputError(
             f"unknown task {task!r} of domain {domain!r}; valid tasks: {sorted(suite)}")
     task_kwargs = dict(task_kwargs or {})
     if environment_kwargs is not None:
@@ -38,5 +39,5 @@ def load(domain, task, task_kwargs=None, environment_kwargs=None):
         return suite[task](**task_kwargs)
     except TypeError as error:
         if "unexpected keyword argument" in str(error):
-            raise ValueError(f"{domain}/{task}: {error}") from None
+            raise InvalidInputError(f"{domain}/{task}: {error}") from None
         raise

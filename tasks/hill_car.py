@@ -44,6 +44,7 @@ from dm_control.suite import base
 from dm_control.utils import containers
 
 from diva import models
+from diva.errors import InvalidInputError, InvalidInputTypeError
 
 _CONTROL_TIMESTEP = 0.03  # s; 15 physics steps of the model's 2 ms
 _DEFAULT_TIME_LIMIT = 30.0  # s = 1,000 control steps
@@ -79,7 +80,7 @@ def reach_top(
     """Returns the hill car task: reach the goal on the right hill."""
     environment_kwargs = dict(environment_kwargs or {})
     if "n_sub_steps" in environment_kwargs:
-        raise ValueError("hill_car: give `control_timestep` (s), not `n_sub_steps`")
+        raise InvalidInputError("hill_car: give `control_timestep` (s), not `n_sub_steps`")
     control_timestep = environment_kwargs.pop("control_timestep", _CONTROL_TIMESTEP)
     physics = Physics.from_xml_string(*get_model_and_assets())
     task = ReachTop(
@@ -170,11 +171,11 @@ class ReachTop(base.Task):
           random: seed or `numpy.random.RandomState` for the start positions.
         """
         if isinstance(friction, bool) or not isinstance(friction, int | float | np.floating):
-            raise TypeError(f"friction must be a number, got {friction!r}")
+            raise InvalidInputTypeError(f"friction must be a number, got {friction!r}")
         if not 0.0 <= friction <= _MAX_FRICTION:  # also rejects NaN
-            raise ValueError(f"friction must be in [0, {_MAX_FRICTION}], got {friction!r}")
+            raise InvalidInputError(f"friction must be in [0, {_MAX_FRICTION}], got {friction!r}")
         if not control_timestep > 0:
-            raise ValueError(f"control_timestep must be > 0 s, got {control_timestep!r}")
+            raise InvalidInputError(f"control_timestep must be > 0 s, got {control_timestep!r}")
         if initial_state is not None:
             initial_state = self._check_state(initial_state)
         self.friction = float(friction)
@@ -238,9 +239,10 @@ class ReachTop(base.Task):
     def _check_state(state) -> tuple[float, float]:
         state = np.asarray(state, dtype=float)
         if state.shape != (2,) or not np.all(np.isfinite(state)):
-            raise ValueError(f"hill_car state must be finite (position, speed), got {state!r}")
+            raise InvalidInputError(
+                f"hill_car state must be finite (position, speed), got {state!r}")
         # The joint limits are soft: a car hitting the wall goes a few mm past -1.2 m.
         lo, hi = _POSITION_RANGE[0] - _LIMIT_SLACK, _POSITION_RANGE[1] + _LIMIT_SLACK
         if not lo <= state[0] <= hi:
-            raise ValueError(f"hill_car position must be in [{lo}, {hi}] m, got {state[0]}")
+            raise InvalidInputError(f"hill_car position must be in [{lo}, {hi}] m, got {state[0]}")
         return float(state[0]), float(state[1])

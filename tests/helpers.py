@@ -2,11 +2,12 @@
 
 import numpy as np
 
+from diva.metrics import kendall_tau as _kendall_tau
+
 
 def kendall_tau(a, b) -> float:
-    a, b = np.asarray(a), np.asarray(b)
-    i, j = np.triu_indices(len(a), k=1)
-    return float(np.mean(np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])))
+    """τ-a, as these tests were written with."""
+    return _kendall_tau(a, b, variant="a")
 
 
 def monotone_sequences(rng, n=4, length=40):

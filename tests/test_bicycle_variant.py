@@ -105,3 +105,26 @@ def test_discrete_steering_controller_recovers_from_a_lean_on_both_models(tilt):
     for _ in range(3000):  # on Randløv's equations it settles into a steady leaning turn
         bike.act(discrete_steering(bike.state))
         assert not bike.fallen()
+
+
+def test_keyframes_are_the_tasks_start_states():
+    starts = (("bicycle", "balance", "upright"), ("hill_car", "reach_top", "goal"))
+    for domain, task, key in starts:
+        env = tasks.load(domain, task)
+        env.reset()
+        if domain == "hill_car":
+            env.task.set_state(env.physics, env.task.target_state)
+        model, data = env.physics.model.ptr, env.physics.data.ptr
+        keyframe = model.key(key)
+        np.testing.assert_allclose(keyframe.qpos, data.qpos, atol=1e-6)
+        np.testing.assert_allclose(keyframe.qvel, data.qvel, atol=1e-6)
+
+
+def test_cli_bicycle_flags_follow_the_config():
+    from diva import cli
+    from diva.study import bicycle
+
+    assert cli.BICYCLE_MODELS == bicycle.MODELS
+    text = cli.build_parser().parse_args(["bicycle", "--features", "tilt,tilt_rate",
+                                          "--q-mirror", "--initial-tilt", "4"])
+    assert text.features == ("tilt", "tilt_rate") and text.q_mirror and text.initial_tilt == 4.0

@@ -42,3 +42,20 @@ def test_fast_ranker_drives_the_bicycle_variant():
 
     result = run_once(default_variant(model="randlov", ranker="fast", steps=500), seed=0)
     assert result["success"]
+
+
+def test_fast_ranker_saves_loads_and_exposes_a_kernel_expansion(tmp_path):
+    rng = np.random.default_rng(3)
+    sequences = [np.cumsum(rng.normal(size=(30, 2)), axis=0) for _ in range(4)]
+    fast = FastRankSVM(gamma=np.float32(2.0), n_components=40, n_pairs=np.int64(300))
+    fast.fit(sequences)
+    probe = rng.normal(size=(25, 2)) * 3
+    fast.save(tmp_path / "fast.npz")
+    loaded = FastRankSVM.load(tmp_path / "fast.npz")
+    np.testing.assert_array_equal(loaded.decision_function(probe), fast.decision_function(probe))
+    # The expansion over the landmarks is the same utility.
+    z = fast.scaled_states(probe)
+    sq = ((z[:, None, :] - fast.support_vectors_[None]) ** 2).sum(axis=2)
+    np.testing.assert_allclose(np.exp(-2.0 * sq) @ fast.dual_coef_,
+                               fast.decision_function(probe), rtol=1e-8, atol=1e-10)
+    assert len(fast.dual_coef_) == 40

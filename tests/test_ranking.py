@@ -101,3 +101,17 @@ def test_sampled_pairs_cover_all_gaps_uniformly():
     gaps = worse - better
     # For uniform pairs of 200 states the mean gap is (200 + 1) / 3 = 67.
     assert abs(gaps.mean() - 67.0) < 3.0
+
+
+def test_set_params_after_fit_does_not_change_the_utility():
+    rng = np.random.default_rng(0)
+    sequences = [np.cumsum(rng.normal(size=(20, 2)), axis=0) for _ in range(3)]
+    ranker = diva.RankSVM(gamma=np.float64(2.0), C=np.float32(1.0), n_pairs=np.int32(200))
+    ranker.fit(sequences)
+    probe = rng.normal(size=(10, 2))
+    before = ranker.decision_function(probe)
+    ranker.set_params(gamma=50.0)
+    np.testing.assert_array_equal(ranker.decision_function(probe), before)
+    assert ranker.gamma_ == 2.0
+    with pytest.raises(ValueError, match="gamma"):
+        diva.RankSVM(gamma=True).fit(sequences)

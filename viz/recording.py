@@ -71,19 +71,15 @@ class PhaseGrid:
 def decision_map(env, utility, grid: PhaseGrid) -> np.ndarray:
     """Best depth-1 action index of `utility` at every grid state, ``(rows, cols)``."""
     from diva.lookahead import LookAhead
-    from diva.simulator import MuJoCoSimulator
+    from diva.simulator import MuJoCoSimulator, preserved
 
     sim = MuJoCoSimulator.from_env(env)
-    saved = sim.new_buffer()
-    sim.save(saved)
     lookahead = LookAhead(sim, utility, depth=1)
     actions = np.empty(len(grid.states), dtype=int)
-    try:
+    with preserved(sim):
         for i, state in enumerate(grid.states):
             env.task.set_state(env.physics, state)
             actions[i] = lookahead.best_action()
-    finally:
-        sim.restore(saved)
     return actions.reshape(grid.rows, grid.cols)
 
 
@@ -186,7 +182,7 @@ def bicycle_poses(env, policy, steps: int, seed: int = 0):
     time_step = env.reset()
     positions, quaternions, states, actions = [], [], [], []
     for _ in range(steps):
-        mujoco.mj_kinematics(model, data)  # poses of the current state (FACTS.md)
+        mujoco.mj_kinematics(model, data)  # poses of the current state (docs/facts.md)
         positions.append(data.xpos[ids].copy())
         quaternions.append(data.xquat[ids].copy())
         states.append(env.task.state_vector(env.physics))

@@ -14,6 +14,7 @@ import numpy as np
 
 from diva.actions import action_table, state_vector
 from diva.baselines.tiles import TileCoder
+from diva.errors import InvalidInputError
 
 
 @dataclasses.dataclass
@@ -41,7 +42,7 @@ class SarsaLambda:
         self.env = env
         self.config = config or SarsaConfig()
         if self.config.episodes < 1:
-            raise ValueError(f"episodes must be >= 1, got {self.config.episodes}")
+            raise InvalidInputError(f"episodes must be >= 1, got {self.config.episodes}")
         low, high = env.task.state_bounds()
         self.names, self.controls = action_table(env)
         self.coder = TileCoder(low, high, self.config.n_tilings, self.config.tiles,

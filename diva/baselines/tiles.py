@@ -10,6 +10,8 @@ table has room; when full, further tiles share slots by Python hashing).
 
 import numpy as np
 
+from diva.errors import InvalidInputError
+
 
 class TileCoder:
     """Active tile indices of points in a box.
@@ -26,9 +28,9 @@ class TileCoder:
         self.high = np.asarray(high, dtype=float)
         if self.low.shape != self.high.shape or self.low.ndim != 1 or \
                 not np.all(self.high > self.low):
-            raise ValueError(f"need 1-D bounds with high > low, got {low!r}, {high!r}")
+            raise InvalidInputError(f"need 1-D bounds with high > low, got {low!r}, {high!r}")
         if n_tilings < 1 or tiles < 1 or size < 1:
-            raise ValueError("n_tilings, tiles and size must be >= 1")
+            raise InvalidInputError("n_tilings, tiles and size must be >= 1")
         self.n_tilings, self.tiles, self.size = int(n_tilings), int(tiles), int(size)
         dims = len(self.low)
         odd = 2 * np.arange(dims) + 1  # 1, 3, 5, ...

@@ -9,3 +9,5 @@
 
 The method never imports this package; the CLI (`diva.cli`) is built on it.
 """
+
+METHODS = ("diva", "diva-mf")  # model-based look-ahead, model-free Qutility

@@ -8,7 +8,7 @@ equations (`diva.tasks.randlov`). `BicycleConfig()` is the paper's recipe;
 (docs/bicycle.md).
 
 Public pieces for benchmarks and recordings: `start_sampler`, `sample_sequences`,
-`make_ranker`, `learn` (-> `Learned`), `fit_qutility`, `run_once`, `run_many`,
+`bicycle_ranker`, `learn` (-> `Learned`), `fit_qutility`, `run_once`, `run_many`,
 `record_run`.
 """
 
@@ -22,20 +22,28 @@ from tqdm.auto import tqdm
 
 from diva import tasks
 from diva.actions import reflected_actions
+from diva.checks import check_choice, check_int, check_kappa, check_real
+from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
-from diva.fast_ranking import FastRankSVM
+from diva.fast_ranking import RANKERS, make_ranker
 from diva.features import FeatureUtility, feature_indices, select_symmetry
 from diva.lookahead import GreedyPolicy, LookAhead
 from diva.mss import behaviour_index, murphy_sequences, set_start, simulate_sequences
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
-from diva.ranking import RankSVM
-from diva.simulator import MuJoCoSimulator
-from diva.tasks.bicycle import CONTROL_SYMMETRY, FALL_TILT, STATE_NAMES, SYMMETRY, action_table
+from diva.simulator import MuJoCoSimulator, preserved
+from diva.study import METHODS
+from diva.tasks.bicycle import (
+    CONTROL_SYMMETRY,
+    FALL_TILT,
+    MSS_START,
+    STATE_NAMES,
+    SYMMETRY,
+    action_table,
+)
 from diva.tasks.randlov import DT as RANDLOV_DT
 from diva.tasks.randlov import RandlovBicycle
 
 MODELS = ("mujoco", "randlov")
-RANKERS = ("exact", "fast")
 
 
 def _field(default, help: str, **metadata):
@@ -55,8 +63,8 @@ class BicycleConfig:
     until: str = _field("length", "what ends an MSS: its length, or the fall",
                         choices=("length", "fall"))
     behaviour: str = _field("random", "MSS actions: 'random' (uniform) or an action name")
-    start_angle: float = _field(0.05, "MSS starts: θ, ω ~ U[-a, a] (rad)")
-    start_rate: float = _field(0.2, "MSS starts: their rates ~ U[-r, r] (rad/s)")
+    start_angle: float = _field(MSS_START[0], "MSS starts: θ, ω ~ U[-a, a] (rad)")
+    start_rate: float = _field(MSS_START[1], "MSS starts: their rates ~ U[-r, r] (rad/s)")
     mirror: bool = _field(False, "symmetry augmentation s -> -s in the ranker")
     features: tuple[str, ...] | None = _field(
         None, "state components the utility sees, comma list of "
@@ -76,7 +84,7 @@ class BicycleConfig:
                                       "recovery)")
     # Model-free DIVA (method="diva-mf"): a Qutility on transitions along random falls.
     method: str = _field("diva", "diva: look-ahead; diva-mf: Qutility (no simulator)",
-                         choices=("diva", "diva-mf"))
+                         choices=METHODS)
     transitions: int = _field(5000, "diva-mf: transitions along random-control falls")
     pairs: int = _field(5000, "diva-mf: kappa-close transition pairs")
     kappa: float = _field(0.01, "diva-mf: closeness, a fraction of the state diameter")
@@ -93,35 +101,26 @@ class BicycleConfig:
                            choices=RANKERS)
 
     def validate(self) -> None:
-        """Raises ValueError naming the first bad field."""
-        if self.model not in MODELS:
-            raise ValueError(f"model must be one of {MODELS}, got {self.model!r}")
-        if self.method not in ("diva", "diva-mf"):
-            raise ValueError(f"method must be 'diva' or 'diva-mf', got {self.method!r}")
-        if not (isinstance(self.kappa, int | float) and 0.0 < self.kappa <= 1.0):
-            raise ValueError(f"kappa must be in (0, 1], got {self.kappa!r}")
-        for name in ("ranker", "q_ranker"):
-            if getattr(self, name) not in RANKERS:
-                raise ValueError(f"{name} must be one of {RANKERS}, got "
-                                 f"{getattr(self, name)!r}")
-        if self.until not in ("length", "fall"):
-            raise ValueError(f"until must be 'length' or 'fall', got {self.until!r}")
-        for name in ("mss", "length", "stride", "n_pairs", "depth", "hold", "steps",
-                     "transitions", "pairs", "q_hold"):
-            value = getattr(self, name)
-            minimum = 2 if name == "length" else 1
-            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-        for name in ("start_angle", "start_rate", "gamma", "C"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        """Raises `InvalidInputError` naming the first bad field."""
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if "choices" in field.metadata:
+                check_choice(field.name, value, field.metadata["choices"])
+            elif isinstance(field.default, bool):
+                if not isinstance(value, bool):
+                    raise InvalidInputError(f"{field.name} must be True or False, got {value!r}")
+            elif isinstance(field.default, int):
+                check_int(field.name, value, 2 if field.name == "length" else 1)
+        for name in ("start_angle", "start_rate"):
+            check_real(name, getattr(self, name), 0.0)
+        for name in ("gamma", "C", "q_gamma", "q_C"):
+            check_real(name, getattr(self, name), 0.0, low_open=True)
+        check_kappa(self.kappa)
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)
         limit = math.degrees(FALL_TILT)
-        if not (isinstance(self.initial_tilt, int | float) and abs(self.initial_tilt) < limit):
-            raise ValueError(f"initial_tilt must be a number of degrees within ±{limit:g}, "
-                             f"got {self.initial_tilt!r}")
+        check_real("initial_tilt (degrees)", self.initial_tilt, -limit, limit, low_open=True,
+                   high_open=True)
 
     @property
     def initial_state(self) -> np.ndarray:
@@ -146,7 +145,7 @@ def default_variant(model: str, **changes) -> BicycleConfig:
       step. On Randløv's equations this variant fails (docs/bicycle.md).
     """
     if model not in MODELS:
-        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+        raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
     if model == "randlov":
         base = BicycleConfig(model=model, stride=10, mirror=True)
     else:
@@ -225,16 +224,11 @@ def fit_qutility(config: BicycleConfig, utility, rng: np.random.Generator, env=N
     start = start_sampler(config)
     late = config.q_hold == 1
     if config.model == "mujoco":
-        sim = MuJoCoSimulator.from_env(env, through_task=True)
-        saved = sim.new_buffer()
-        sim.save(saved)
-        try:
+        with preserved(MuJoCoSimulator.from_env(env, through_task=True)) as sim:
             transitions = trajectory_transitions(
                 sim, lambda rng: set_start(env, start, rng), config.transitions, late=late,
                 hold=config.q_hold, terminated=lambda: env.task.fallen(env.physics),
                 seed=rng)
-        finally:
-            sim.restore(saved)
     else:
         bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
 
@@ -257,14 +251,14 @@ def fit_qutility(config: BicycleConfig, utility, rng: np.random.Generator, env=N
     return qutility.fit(transitions, utility)
 
 
-def make_ranker(config: BicycleConfig, seed: int):
+def bicycle_ranker(config: BicycleConfig, seed: int):
     """The (unfitted) ranker of `config` on its selected features: exact RankSVM or the
     linear-time FastRankSVM, mirrored through the selected components' symmetry."""
-    kind = RankSVM if config.ranker == "exact" else FastRankSVM
     indices = feature_indices(STATE_NAMES, config.features)
     symmetry = select_symmetry(SYMMETRY, indices) if config.mirror else None
-    return kind(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                n_pairs=config.n_pairs, random_state=seed, symmetry=symmetry)
+    return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
+                       constraints=config.constraints, n_pairs=config.n_pairs,
+                       random_state=seed, symmetry=symmetry)
 
 
 @dataclasses.dataclass
@@ -302,7 +296,7 @@ def learn(config: BicycleConfig, seed: int) -> Learned:
     env = make_env(config, seed) if config.model == "mujoco" else None
     sequences = sample_sequences(config, rng, env)
     indices = feature_indices(STATE_NAMES, config.features)
-    ranker = make_ranker(config, seed).fit([s[:, indices] for s in sequences])
+    ranker = bicycle_ranker(config, seed).fit([s[:, indices] for s in sequences])
     return Learned(env, rng, sequences, ranker, FeatureUtility(ranker, indices))
 
 
@@ -341,8 +335,8 @@ def record_run(config: BicycleConfig, seed: int, path) -> str:
 
     config.validate()
     if config.method != "diva":
-        raise ValueError("--rrd records model-based bicycle runs only (method 'diva'), "
-                         f"got method {config.method!r}")
+        raise InvalidInputError("--rrd records model-based bicycle runs only (method 'diva'), "
+                                f"got method {config.method!r}")
     learned = learn(config, seed)
     utility = learned.utility.decision_function
     meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
@@ -360,8 +354,7 @@ def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,
     """`runs` independent runs (seeds ``seed .. seed + runs - 1``) over the cores; returns
     ``{"config", "episodes", "summary"}``."""
     config.validate()
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ValueError(f"runs must be an integer >= 1, got {runs!r}")
+    runs = check_int("runs", runs)
     seeds = range(seed, seed + runs)
     start = time.perf_counter()
     jobs = Parallel(n_jobs=n_jobs, return_as="generator")(

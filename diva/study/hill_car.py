@@ -7,19 +7,18 @@ Results are plain JSON-ready dicts: ``{"config", "episodes", "summary", "timings
 """
 
 import dataclasses
-import math
 import time
 
 from diva import tasks
+from diva.checks import check_choice, check_int, check_kappa, check_real
 from diva.evaluation import evaluate, summarize
-from diva.fast_ranking import FastRankSVM
+from diva.fast_ranking import RANKERS, make_ranker
 from diva.lookahead import GreedyPolicy
 from diva.mss import murphy_sequences
 from diva.qutility import QPolicy, Qutility, sample_transitions
 from diva.ranking import RankSVM
-
-METHODS = ("diva", "diva-mf")
-RANKERS = ("exact", "fast")
+from diva.simulator import MuJoCoSimulator
+from diva.study import METHODS
 
 
 @dataclasses.dataclass
@@ -48,20 +47,14 @@ class HillCarConfig:
     q_C: float = 10.0
 
     def validate(self) -> None:
-        """Raises ValueError naming the first bad field."""
-        if not isinstance(self.friction, int | float) or math.isnan(self.friction):
-            raise ValueError(f"friction must be a number, got {self.friction!r}")
-        if self.ranker not in RANKERS:
-            raise ValueError(f"ranker must be one of {RANKERS}, got {self.ranker!r}")
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if not (isinstance(self.kappa, int | float) and 0.0 < self.kappa <= 1.0):
-            raise ValueError(f"kappa must be in (0, 1], got {self.kappa!r}")
-        for name in ("mss_length", "n_pairs", "depth", "episodes", "transitions", "pairs"):
-            value = getattr(self, name)
-            minimum = 2 if name == "mss_length" else 1
-            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        """Raises `InvalidInputError` naming the first bad field."""
+        check_real("friction", self.friction)  # its range is the task's to check
+        check_choice("ranker", self.ranker, RANKERS)
+        check_choice("method", self.method, METHODS)
+        check_kappa(self.kappa)
+        check_int("mss_length", self.mss_length, 2)
+        for name in ("n_pairs", "depth", "episodes", "transitions", "pairs"):
+            check_int(name, getattr(self, name))
 
 
 def make_hill_car(config: HillCarConfig):
@@ -70,14 +63,16 @@ def make_hill_car(config: HillCarConfig):
                       task_kwargs={"friction": config.friction, "random": config.seed})
 
 
-def learn_hill_car_utility(env, config: HillCarConfig) -> tuple[RankSVM, list]:
-    """The MSS of `config` on `env` and the RankSVM fitted to it."""
+def learn_hill_car_utility(env, config: HillCarConfig,
+                           simulator: MuJoCoSimulator | None = None) -> tuple[RankSVM, list]:
+    """The MSS of `config` on `env` (through `simulator`, the environment's own
+    ``through_task`` simulator, if given) and the ranker fitted to it."""
     sequences = murphy_sequences(env, n=1, length=config.mss_length,
                                  behaviour=config.behaviour, start=config.start,
-                                 seed=config.seed)
-    kind = RankSVM if config.ranker == "exact" else FastRankSVM
-    ranker = kind(gamma=config.gamma, C=config.C, constraints=config.constraints,
-                  n_pairs=config.n_pairs, random_state=config.seed)
+                                 seed=config.seed, simulator=simulator)
+    ranker = make_ranker(config.ranker, gamma=config.gamma, C=config.C,
+                         constraints=config.constraints, n_pairs=config.n_pairs,
+                         random_state=config.seed)
     return ranker.fit(sequences), sequences
 
 
@@ -110,14 +105,18 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
     """
     config.validate()
     env = make_hill_car(config)
+    # Built once and handed along: the environment's own step (the task applies the
+    # actions) for the MSS and the transitions; the nominal model for the look-ahead.
+    world = MuJoCoSimulator.from_env(env, through_task=True)
     t0 = time.perf_counter()
-    ranker, sequences = learn_hill_car_utility(env, config)
+    ranker, sequences = learn_hill_car_utility(env, config, world)
     t1 = time.perf_counter()
     extra = {}
     if config.method == "diva":
         policy = GreedyPolicy(env, ranker, depth=config.depth)
     else:
-        transitions = sample_transitions(env, config.transitions, seed=config.seed)
+        transitions = sample_transitions(env, config.transitions, seed=config.seed,
+                                         simulator=world)
         qutility = Qutility(n_actions=len(env.task.actions), n_pairs=config.pairs,
                             kappa=config.kappa, gamma=config.q_gamma, C=config.q_C,
                             random_state=config.seed).fit(transitions, ranker)

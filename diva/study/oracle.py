@@ -21,6 +21,7 @@ import numpy as np
 from mujoco import rollout
 
 from diva import tasks
+from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
 from diva.lookahead import GreedyPolicy
 
@@ -67,7 +68,7 @@ def solve(friction: float, n_positions: int = 171, n_speeds: int = 141,
           max_iter: int = 5000, threads: int | None = None) -> Oracle:
     """Value iteration for the hill car at `friction` on an n_positions x n_speeds grid."""
     if n_positions < 3 or n_speeds < 3:
-        raise ValueError(f"grid must be at least 3 x 3, got {n_positions} x {n_speeds}")
+        raise InvalidInputError(f"grid must be at least 3 x 3, got {n_positions} x {n_speeds}")
     start = time.perf_counter()
     env = tasks.load("hill_car", "reach_top", {"friction": friction})
     env.reset()
@@ -131,10 +132,3 @@ def optimal_episodes(oracle: Oracle, friction: float, episodes: int = 20,
 
     return evaluate(env, GreedyPolicy(env, utility), episodes=episodes, seed=seed,
                     record=True)
-
-
-def kendall_tau(a, b) -> float:
-    """Kendall's τ-a between two score vectors."""
-    from scipy.stats import kendalltau
-
-    return float(kendalltau(a, b).statistic)

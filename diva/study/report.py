@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import mannwhitneyu
 
+from diva.errors import InvalidInputError
 from diva.study.sweep import DEFAULT_DB, ResultStore
 
 
@@ -112,14 +113,14 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
 
     path = Path(db)
     if not path.exists():
-        raise ValueError(f"no results database at {str(path)!r}; run `diva sweep` first")
+        raise InvalidInputError(f"no results database at {str(path)!r}; run `diva sweep` first")
     store = ResultStore(path)
     try:
         rows = store.rows(sweep)
     finally:
         store.close()
     if not rows:
-        raise ValueError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
+        raise InvalidInputError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
     stats = sweep_statistics(rows)
     out = Path(out)
     figure = figures.friction_sweep(stats, out / "fig2_friction.png")

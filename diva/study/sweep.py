@@ -23,7 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-METHODS = ("diva", "diva-mf", "sarsa")
+from diva.checks import check_int
+from diva.errors import InvalidInputError
+from diva.study import METHODS as DIVA_METHODS
+
+METHODS = (*DIVA_METHODS, "sarsa")
 DEFAULT_DB = "diva-sweeps.sqlite"
 
 _SCHEMA = """
@@ -79,16 +83,16 @@ def parse_frictions(spec: str) -> list[float]:
         if ":" in spec:
             start, stop, step = (float(x) for x in spec.split(":"))
             if not step > 0 or stop < start:
-                raise ValueError
+                raise ValueError  # caught below
             count = math.floor((stop - start) / step + 1e-9) + 1
             values = [round(start + k * step, 10) for k in range(count)]
         else:
             values = [float(x) for x in spec.split(",") if x.strip()]
     except ValueError:
-        raise ValueError(
+        raise InvalidInputError(
             f"frictions must be 'start:stop:step' or a comma list, got {spec!r}") from None
     if not values or any(not (0.0 <= v <= 0.05) for v in values):
-        raise ValueError(f"frictions must be in [0, 0.05], got {spec!r} -> {values}")
+        raise InvalidInputError(f"frictions must be in [0, 0.05], got {spec!r} -> {values}")
     return values
 
 
@@ -96,16 +100,15 @@ def parse_methods(spec: str) -> list[str]:
     methods = [m.strip() for m in spec.split(",") if m.strip()]
     bad = [m for m in methods if m not in METHODS]
     if not methods or bad:
-        raise ValueError(f"methods must be a comma list of {METHODS}, got {spec!r}")
+        raise InvalidInputError(f"methods must be a comma list of {METHODS}, got {spec!r}")
     return methods
 
 
 def friction_jobs(frictions: Iterable[float], methods: Iterable[str], runs: int,
                   sarsa_episodes: int = 100) -> list[Job]:
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ValueError(f"runs must be an integer >= 1, got {runs!r}")
+    runs = check_int("runs", runs)
     if sarsa_episodes < 1:
-        raise ValueError(f"sarsa episodes must be >= 1, got {sarsa_episodes}")
+        raise InvalidInputError(f"sarsa episodes must be >= 1, got {sarsa_episodes}")
     return [Job(method, friction, seed, sarsa_episodes)
             for friction in frictions for method in methods for seed in range(runs)]
 
@@ -208,7 +211,8 @@ def _ray(jobs: list[Job], address: str | None, n_jobs: int) -> Iterator[tuple[Jo
     try:
         import ray
     except ImportError:
-        raise ValueError("--backend ray needs Ray: pip install 'diva-rl[cluster]'") from None
+        raise InvalidInputError(
+            "--backend ray needs Ray: pip install 'diva-rl[cluster]'") from None
     started_here = not ray.is_initialized()
     if started_here:
         if address:
@@ -233,7 +237,7 @@ def run_sweep(jobs: list[Job], db: str | Path = DEFAULT_DB, sweep: str = "fricti
               progress: bool = False) -> dict:
     """Runs the jobs not yet in `db` and stores each as it finishes. Returns counts."""
     if backend not in ("local", "ray"):
-        raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
+        raise InvalidInputError(f"backend must be 'local' or 'ray', got {backend!r}")
     store = ResultStore(db)
     try:
         done = store.finished()
