@@ -167,10 +167,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     bike = commands.add_parser(
         "bicycle", help="learn utilities from Murphy sequences and balance the bicycle",
-        description="Each run learns a new utility from fresh MSS and balances from "
-                    "upright. --recipe picks the base setting (paper: 20 MSS x 5 states "
-                    "from random states, no prior; diva: the variant found in "
-                    "docs/bicycle.md); the other options override single fields.")
+        description="Each run learns a new utility from fresh MSS and balances from upright "
+                    "(or from --initial-tilt). --model picks the simulator and its DIVA "
+                    "variant (docs/bicycle.md); --recipe paper starts from the paper's "
+                    "recipe instead (20 MSS x 5 states from random states, no prior); every "
+                    "other option overrides one field of that setting (defaults shown per "
+                    "setting).")
     _add_run_options(bike)
     bike.add_argument("--runs", type=_positive_int, default=1,
                       help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")

@@ -173,16 +173,17 @@ def label_truthfulness(sequences) -> float:
     return grew / total if total else float("nan")
 
 
-def sample_sequences(config: BicycleConfig, rng: np.random.Generator,
-                     env=None) -> list[np.ndarray]:
-    """The MSS of `config` (full 4-D states), on `env` (the MuJoCo model) or on a fresh
-    Randløv bicycle seeded from `rng`."""
+def sample_sequences(config: BicycleConfig, rng: np.random.Generator, env=None,
+                     world: MuJoCoSimulator | None = None) -> list[np.ndarray]:
+    """The MSS of `config` (full 4-D states), on `env` (the MuJoCo model; through `world`,
+    its ``through_task`` simulator, if given) or on a fresh Randløv bicycle seeded from
+    `rng`."""
     start = start_sampler(config)
     length = config.length
     if config.model == "mujoco":
         return murphy_sequences(env, n=config.mss, length=length, behaviour=config.behaviour,
                                 start=start, seed=rng, stride=config.stride,
-                                stop_on_termination=config.until == "fall")
+                                stop_on_termination=config.until == "fall", simulator=world)
     bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
     action = behaviour_index(config.behaviour, bike.action_names)
 
@@ -217,14 +218,18 @@ def randlov_episode(config: BicycleConfig, utility, seed: int,
     return np.array(states), np.array(actions, dtype=int)
 
 
-def fit_qutility(config: BicycleConfig, utility, rng: np.random.Generator, env=None):
+def fit_qutility(config: BicycleConfig, utility, rng: np.random.Generator, env=None,
+                 world: MuJoCoSimulator | None = None):
     """Transitions along random-control falls from the MSS start region (the late variant,
     or each action held `q_hold` steps), and the Qutility ranked by the gain of
-    `utility`."""
+    `utility` (on MuJoCo through `world`, the environment's ``through_task``
+    simulator)."""
     start = start_sampler(config)
     late = config.q_hold == 1
     if config.model == "mujoco":
-        with preserved(MuJoCoSimulator.from_env(env, through_task=True)) as sim:
+        if world is None:
+            world = MuJoCoSimulator.from_env(env, through_task=True)
+        with preserved(world) as sim:
             transitions = trajectory_transitions(
                 sim, lambda rng: set_start(env, start, rng), config.transitions, late=late,
                 hold=config.q_hold, terminated=lambda: env.task.fallen(env.physics),
@@ -271,6 +276,8 @@ class Learned:
       sequences: the MSS, full 4-D states.
       ranker: the ranker fitted on the selected features of `sequences`.
       utility: `ranker` called on full states (what the look-ahead scores leaves with).
+      world: the MuJoCo environment's own-step simulator (None on Randløv's model),
+        built once and handed to everything that generates data on it.
     """
 
     env: object
@@ -278,6 +285,7 @@ class Learned:
     sequences: list[np.ndarray]
     ranker: object
     utility: FeatureUtility
+    world: MuJoCoSimulator | None = None
 
 
 def make_env(config: BicycleConfig, seed: int):
@@ -293,11 +301,14 @@ def learn(config: BicycleConfig, seed: int) -> Learned:
     """The MSS of run `seed` and the utility ranked from them."""
     config.validate()
     rng = np.random.default_rng(seed)
-    env = make_env(config, seed) if config.model == "mujoco" else None
-    sequences = sample_sequences(config, rng, env)
+    env = world = None
+    if config.model == "mujoco":
+        env = make_env(config, seed)
+        world = MuJoCoSimulator.from_env(env, through_task=True)
+    sequences = sample_sequences(config, rng, env, world)
     indices = feature_indices(STATE_NAMES, config.features)
     ranker = bicycle_ranker(config, seed).fit([s[:, indices] for s in sequences])
-    return Learned(env, rng, sequences, ranker, FeatureUtility(ranker, indices))
+    return Learned(env, rng, sequences, ranker, FeatureUtility(ranker, indices), world)
 
 
 def run_once(config: BicycleConfig, seed: int) -> dict:
@@ -306,7 +317,7 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
     t0 = time.perf_counter()
     learned = learn(config, seed)
     env = learned.env
-    qutility = (fit_qutility(config, learned.utility, learned.rng, env)
+    qutility = (fit_qutility(config, learned.utility, learned.rng, env, learned.world)
                 if config.method == "diva-mf" else None)
     t1 = time.perf_counter()
     if config.model == "mujoco":
