@@ -45,8 +45,11 @@ def main():
     for model in models:
         out(row(BicycleConfig(model=model), args.runs,
                 f"diva bicycle --model {model} --recipe paper --runs {args.runs}"))
-        out(row(default_variant(model=model), args.runs,
-                f"diva bicycle --model {model} --runs {args.runs}"))
+        # Randløv's default variant on both models (the MuJoCo default, which adds more
+        # priors, has its own page: docs/bicycle_default.md).
+        flags = "" if model == "randlov" else " --recipe paper --stride 10 --mirror"
+        out(row(default_variant("randlov", model=model), args.runs,
+                f"diva bicycle --model {model}{flags} --runs {args.runs}"))
 
     if "randlov" not in models:
         return

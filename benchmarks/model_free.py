@@ -50,7 +50,7 @@ def bicycle_rows(out, runs, models=("randlov", "mujoco")):
         "|---|---|---|---|---|---|\n")
     for model in models:
         for name, base in (("paper's recipe", BicycleConfig(model=model)),
-                           ("default variant", default_variant(model=model))):
+                           ("Randløv's default variant", default_variant("randlov", model=model))):
             for method in ("diva", "diva-mf"):
                 config = BicycleConfig(**{**base.__dict__, "method": method})
                 result = run_many(config, runs, seed=0)

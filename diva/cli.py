@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 
+from diva import __version__
 from diva.checks import check_kappa
 from diva.errors import InvalidInputError
 from diva.fast_ranking import RANKERS
@@ -154,6 +155,7 @@ def _kappa(text: str) -> float:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="diva", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"diva-rl {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     demo = commands.add_parser(
