@@ -267,15 +267,18 @@ def part_model_free(args, out):
     rows = {
         "randlov": [
             ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
-            ("mirrored, each action held 3 steps", dict(q_mirror=True, q_hold=3)),
+            ("mirrored, each action held 3 steps (fast ranker: the mirror doubles the "
+             "constraints past the exact ranker's limit)",
+             dict(q_mirror=True, q_hold=3, q_ranker="fast")),
             ("mirrored, held 3, 20,000 pairs of 15,000 transitions (fast ranker)",
              dict(q_mirror=True, q_hold=3, pairs=20000, transitions=15000,
                   q_ranker="fast")),
         ],
         "mujoco": [
             ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
-            ("Qutility on (ω, ω̇), mirrored, held 5", dict(q_mirror=True, q_hold=5,
-                                                          q_features=("tilt", "tilt_rate"))),
+            ("Qutility on (ω, ω̇), mirrored, held 5 (fast ranker)",
+             dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"),
+                  q_ranker="fast")),
             ("Qutility on (ω, ω̇), mirrored, held 5, 20,000 pairs (fast ranker)",
              dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"), pairs=20000,
                   transitions=15000, q_ranker="fast")),
@@ -305,7 +308,8 @@ def main():
     args = parser.parse_args()
     out = sys.stdout.write
     start = time.perf_counter()
-    argv = " ".join(sys.argv[1:])
+    # A --from-json file is named by its basename only: no machine paths in docs.
+    argv = " ".join(os.path.basename(a) if a.endswith(".json") else a for a in sys.argv[1:])
     out(f"# Bicycle: {args.part}\n\nMade by `python benchmarks/bicycle_study.py {argv}` on "
         f"{platform.machine()} with {os.cpu_count()} cores.\n\n")
     globals()[f"part_{args.part.replace('-', '_')}"](args, out)

@@ -31,7 +31,7 @@ CONSTRAINTS = ("sampled", "consecutive", "all")
 # The libsvm problem holds every constraint twice (see above): a (2p)^2 float64 Gram
 # matrix, built with two temporaries of that size. 6,000 constraints (symmetry copies
 # included) = 1.2 GB each, about 3.5 GB at the peak.
-_MAX_EXACT_PAIRS = 6_000
+MAX_EXACT_CONSTRAINTS = 6_000
 
 
 def _check_sequences(sequences) -> list[np.ndarray]:
@@ -196,10 +196,10 @@ class RankSVM(BaseEstimator):
         """The exact dual solution on scaled states `z` (n original states before any
         mirroring)."""
         p = len(better)
-        if p > _MAX_EXACT_PAIRS:
+        if p > MAX_EXACT_CONSTRAINTS:
             raise InvalidInputError(
                 f"{p} ranking constraints is too many for the exact kernel RankSVM "
-                f"(max {_MAX_EXACT_PAIRS}, symmetry copies included); use "
+                f"(max {MAX_EXACT_CONSTRAINTS}, symmetry copies included); use "
                 f"constraints='sampled' with fewer n_pairs")
         # Only states that appear in a constraint enter the kernel.
         used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)

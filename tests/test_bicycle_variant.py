@@ -128,3 +128,10 @@ def test_cli_bicycle_flags_follow_the_config():
     text = cli.build_parser().parse_args(["bicycle", "--features", "tilt,tilt_rate",
                                           "--q-mirror", "--initial-tilt", "4"])
     assert text.features == ("tilt", "tilt_rate") and text.q_mirror and text.initial_tilt == 4.0
+
+
+def test_too_many_exact_constraints_are_refused_before_any_work(cli_error):
+    code, err = cli_error(["bicycle", "--method", "diva-mf", "--q-mirror"])
+    assert code == 2 and "exact ranker" in err and "Traceback" not in err
+    code, err = cli_error(["bicycle", "--rank-pairs", "3500"])  # mirrored: 7,000
+    assert code == 2 and "--rank-pairs 3500 mirrored" in err

@@ -30,6 +30,7 @@ from diva.features import FeatureUtility, feature_indices, select_symmetry
 from diva.lookahead import GreedyPolicy, LookAhead
 from diva.mss import behaviour_index, murphy_sequences, set_start, simulate_sequences
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
+from diva.ranking import MAX_EXACT_CONSTRAINTS
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import METHODS
 from diva.tasks.bicycle import (
@@ -118,6 +119,18 @@ class BicycleConfig:
         check_kappa(self.kappa)
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)
+        # The exact ranker's memory bound, checked before any work (mirroring doubles).
+        for ranker, pairs, mirror, flag in (
+                (self.ranker, self.n_pairs if self.constraints == "sampled" else 0,
+                 self.mirror, "rank-pairs"),
+                (self.q_ranker, self.pairs if self.method == "diva-mf" else 0, self.q_mirror,
+                 "pairs")):
+            constraints = pairs * (2 if mirror else 1)
+            if ranker == "exact" and constraints > MAX_EXACT_CONSTRAINTS:
+                raise InvalidInputError(
+                    f"--{flag} {pairs}{' mirrored' if mirror else ''} gives {constraints} "
+                    f"constraints, more than the exact ranker's {MAX_EXACT_CONSTRAINTS}; use "
+                    "fewer pairs or the fast ranker")
         limit = math.degrees(FALL_TILT)
         check_real("initial_tilt (degrees)", self.initial_tilt, -limit, limit, low_open=True,
                    high_open=True)
