@@ -6,11 +6,13 @@
     python benchmarks/bicycle_study.py fidelity  > docs/bicycle_fidelity.md
     python benchmarks/bicycle_study.py diagnosis > docs/bicycle_diagnosis.md
     python benchmarks/bicycle_study.py model-free > docs/bicycle_model_free.md
+    python benchmarks/bicycle_study.py agreement > docs/bicycle_agreement.md
 
 Every run learns its own utility from fresh MSS (seeded by the run's seed) and balances
 for up to `--steps` control steps. Each part uses its own seed block, none of which was
 used while choosing the MuJoCo default (the trial that chose it used seeds 300-319):
-default 1000+, ablation 2000+, recovery 3000+, model-free 4000+, diagnosis 5000+. A
+default 1000+, ablation 2000+, recovery 3000+, model-free and agreement 4000+,
+diagnosis 5000+. A
 table row names the `diva bicycle` command that reproduces it.
 """
 
@@ -91,7 +93,18 @@ def part_default(args, out):
             f"{s['runs']} | {s['median_steps']:g} | {s['label_truthfulness']:.2f} | "
             f"{result['episodes'][0]['mss_states']} | {s['wall_s']:.0f} |\n")
     else:
-        out(row(config, runs, 1000))
+        result = run_many(config, runs, seed=1000)
+        s = result["summary"]
+        out(f"| `{command(config, runs, 1000)}` | {s['balanced']}/{s['runs']} | "
+            f"{s['median_steps']:g} | {s['label_truthfulness']:.2f} | "
+            f"{result['episodes'][0]['mss_states']} | {s['wall_s']:.0f} |\n")
+    episodes = result["episodes"]
+    fell = [(e["seed"], e["steps"]) for e in episodes if not e["success"]]
+    out("\nMuJoCo default, per run (median): learning "
+        f"{np.median([e['learn_s'] for e in episodes]):.1f} s, balancing "
+        f"{np.median([e['balance_s'] for e in episodes if e['success']] or [0]):.1f} s for a "
+        "balanced run (wall clock of one worker; the cores were shared with other jobs). "
+        f"Runs that fell (seed, steps): {fell or 'none'}.\n\n")
     out(row(BicycleConfig(model="mujoco", steps=steps), runs, 1000, recipe="paper",
             label="paper's recipe"))
     cross = args.cross_runs
@@ -262,8 +275,7 @@ def part_model_free(args, out):
     runs, steps, seed = args.runs or 6, args.steps or 3000, 4000
     out(f"Model-free DIVA (`--method diva-mf`): the Qutility decides with no simulator. "
         f"{runs} runs of up to {steps:,} steps per row (seeds from {seed}); the utility "
-        "whose gains rank the pairs is the model's default. Screens first; the best "
-        "setting per model is then run longer.\n\n" + HEADER)
+        "whose gains rank the pairs is the model's default.\n\n" + HEADER)
     rows = {
         "randlov": [
             ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
@@ -291,10 +303,64 @@ def part_model_free(args, out):
             out(row(config, runs, seed, label=f"{model}, {label}"))
 
 
+def part_agreement(args, out):
+    """Proposition 2 on near-upright states: how often argmax_a Q_U(s, a) is the model-based
+    look-ahead's choice with the same utility (one learned utility per model and row)."""
+    seeds = range(4000, 4000 + (args.runs or 2))
+    out("Proposition 2, empirically: the fraction of 200 near-upright states (θ, ω ~ "
+        "U±0.02 rad, rates ~ U±0.1 rad/s) where the Qutility's choice equals the model-based "
+        "look-ahead's (the model's default depth and hold, the same utility), and the "
+        f"actions the Qutility picks there; seeds {seeds.start}–{seeds.stop - 1}.\n\n"
+        "| model | Qutility | agreement | actions chosen (nothing, steer L, steer R, lean L, "
+        "lean R) |\n|---|---|---|---|\n")
+    settings = {"randlov": ("the paper's", {}), "mujoco": ("the paper's", {})}
+    best = {"randlov": ("mirrored, held 3, 20,000 pairs (fast)",
+                        dict(q_mirror=True, q_hold=3, pairs=20000, transitions=15000,
+                             q_ranker="fast")),
+            "mujoco": ("on (ω, ω̇), mirrored, held 5 (fast)",
+                       dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"),
+                            q_ranker="fast"))}
+    for model in args.models.split(","):
+        for label, change in (settings[model], best[model]):
+            config = default_variant(model, method="diva-mf", **change)
+            agree, counts = [], np.zeros(5, dtype=int)
+            for seed in seeds:
+                a, c = agreement(config, seed)
+                agree.append(a)
+                counts += c
+            each = ", ".join(f"{x:.2f}" for x in agree)
+            out(f"| {model} | {label} | {np.mean(agree):.2f} ({each}) "
+                f"| {', '.join(map(str, counts))} |\n")
+
+
+def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
+    from diva.study.bicycle import fit_qutility
+
+    learned = learn(config, seed)
+    qutility = fit_qutility(config, learned.utility, learned.rng, learned.env, learned.world)
+    rng = np.random.default_rng(seed)
+    states = rng.uniform([-0.02, -0.02, -0.1, -0.1], [0.02, 0.02, 0.1, 0.1], (n_states, 4))
+    if config.model == "mujoco":
+        env = learned.env
+        env.reset()
+        sim = MuJoCoSimulator.from_env(env)
+        set_state = lambda s: env.task.set_state(env.physics, s)  # noqa: E731
+    else:
+        sim = RandlovBicycle(config.actions, noise=0.0)
+        set_state = lambda s: sim.state.__setitem__(slice(None), s)  # noqa: E731
+    lookahead = LookAhead(sim, learned.utility, depth=config.depth, hold=config.hold)
+    chosen = qutility.best_actions(states)
+    same = 0
+    for state, q_action in zip(states, chosen, strict=True):
+        set_state(state)
+        same += int(lookahead.best_action() == q_action)
+    return same / n_states, np.bincount(chosen, minlength=5)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
-                                         "diagnosis", "model-free"))
+                                         "diagnosis", "model-free", "agreement"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--seconds", type=float, default=60.0,
