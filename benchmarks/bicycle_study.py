@@ -100,13 +100,13 @@ def part_default(args, out):
             f"{result['episodes'][0]['mss_states']} | {s['wall_s']:.0f} |\n")
     episodes = result["episodes"]
     fell = [(e["seed"], e["steps"]) for e in episodes if not e["success"]]
+    out(row(BicycleConfig(model="mujoco", steps=steps), runs, 1000, recipe="paper",
+            label="paper's recipe"))
     out("\nMuJoCo default, per run (median): learning "
         f"{np.median([e['learn_s'] for e in episodes]):.1f} s, balancing "
         f"{np.median([e['balance_s'] for e in episodes if e['success']] or [0]):.1f} s for a "
         "balanced run (wall clock of one worker; the cores were shared with other jobs). "
-        f"Runs that fell (seed, steps): {fell or 'none'}.\n\n")
-    out(row(BicycleConfig(model="mujoco", steps=steps), runs, 1000, recipe="paper",
-            label="paper's recipe"))
+        f"Runs that fell (seed, steps): {fell or 'none'}.\n")
     cross = args.cross_runs
     out(f"\nOne variant for both models? Each model's default on the other ({cross} runs, "
         "seeds from 1000; Randløv's own default balanced 100/100 in "

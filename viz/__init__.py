@@ -1,1 +1,1 @@
-"""Rerun recordings and matplotlib figures (see the visualisation issue)."""
+"""Rerun recordings (`recording`) and matplotlib figures (`figures`) of the study."""

@@ -1,4 +1,4 @@
-"""Recomputes the paper's figures end to end (used by `diva report --figures`)."""
+"""Fig. 1 of the paper, recomputed end to end (used by `diva report --figures`)."""
 
 from pathlib import Path
 

@@ -1,9 +1,10 @@
-"""The paper's experiments as configurations plus one function each.
+"""The hill-car experiment (the paper's mountain car) as a configuration and one function.
 
-`run_hill_car` is the whole hill-car pipeline: one MSS from the goal with the neutral
+`hill_car_run` is the whole hill-car pipeline: one MSS from the goal with the neutral
 action -> RankSVM -> greedy depth-1 look-ahead (model-based) or a Qutility from random
-transitions (model-free, ``method="diva-mf"``) -> evaluation from seeded starts.
-Results are plain JSON-ready dicts: ``{"config", "episodes", "summary", "timings"}``.
+transitions (model-free, ``method="diva-mf"``) -> evaluation from seeded starts. It
+returns a plain JSON-ready dict ``{"config", "episodes", "summary", "timings", ...}`` and
+the `HillCarArtifacts` behind it; `run_hill_car` returns the dict only.
 """
 
 import dataclasses
