@@ -152,8 +152,9 @@ def default_variant(model: str, **changes) -> BicycleConfig:
     - ``"mujoco"``: the MuJoCo bicycle needs more priors: the utility sees only the tilt
       and its rate (under random control the handlebar swings and self-centres, so
       "later is worse" says little about it, yet it weighs heavily in the choice among the
-      look-ahead's leaves, docs/bicycle_diagnosis.md); 100 random-control sequences run to the fall, every 10th
-      state, 2,800 sampled within-sequence pairs, mirrored; gamma 30, C 100; and a
+      look-ahead's leaves, docs/bicycle_diagnosis.md); 100 random-control sequences run
+      to the fall, every 10th state, 2,800 sampled within-sequence pairs, mirrored;
+      gamma 30, C 100; and a
       depth-1 look-ahead holding each action 5 control steps (0.05 s), re-decided every
       step. On Randløv's equations this variant fails (docs/bicycle.md).
     """
