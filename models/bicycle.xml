@@ -5,7 +5,7 @@
   contact point, so tilting it about its x axis rolls the bicycle about the contact line.
   Constants from Randløv & Alstrøm 1998 ("R&A") where they mean the same thing, the steering
   geometry and the fork from the Meijaard et al. 2007 benchmark ("MJ"). SI units, angles in
-  degrees (declared below). Provenance table: models/README.md. Needs MuJoCo >= 3.0.
+  degrees (declared below). Provenance table and MuJoCo version: models/README.md.
 -->
 <mujoco model="bicycle">
   <compiler angle="degree"/>
