@@ -27,9 +27,12 @@ def check_real(name: str, value, low: float = -math.inf, high: float = math.inf,
           and (value > low if low_open else value >= low)
           and (value < high if high_open else value <= high))
     if not ok:
-        left, right = "(" if low_open else "[", ")" if high_open else "]"
-        interval = f"{left}{low:g}, {high:g}{right}"
-        raise InvalidInputError(f"{name} must be a finite number in {interval}, got {value!r}")
+        if math.isinf(high) and not math.isinf(low):
+            where = f"{'>' if low_open else '>='} {low:g}"
+        else:
+            left, right = "(" if low_open else "[", ")" if high_open else "]"
+            where = f"in {left}{low:g}, {high:g}{right}"
+        raise InvalidInputError(f"{name} must be a finite number {where}, got {value!r}")
     return float(value)
 
 

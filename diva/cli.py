@@ -11,11 +11,7 @@ import time
 import numpy as np
 
 from diva import __version__
-from diva.checks import check_kappa
 from diva.errors import InvalidInputError
-from diva.fast_ranking import RANKERS
-from diva.ranking import CONSTRAINTS
-from diva.study import METHODS
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
 # Fields of BicycleConfig that `diva bicycle` sets by other means (--model picks the base).
@@ -56,43 +52,6 @@ def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = 
                              + (f" (default {rrd_default})" if rrd_default else ""))
 
 
-def _add_hill_car_options(parser: argparse.ArgumentParser, defaults: HillCarConfig) -> None:
-    parser.add_argument("--friction", type=_finite_float, default=defaults.friction,
-                        help=f"fraction of speed lost per control step, in [0, 0.05] "
-                             f"(default {defaults.friction})")
-    parser.add_argument("--episodes", type=_positive_int, default=defaults.episodes,
-                        help=f"evaluation episodes from seeded valley starts "
-                             f"(default {defaults.episodes})")
-    parser.add_argument("--mss-length", type=_positive_int, default=defaults.mss_length,
-                        help=f"states in the MSS from the goal (default {defaults.mss_length})")
-    parser.add_argument("--constraints", choices=CONSTRAINTS,
-                        default=defaults.constraints,
-                        help=f"which MSS pairs become ranking constraints "
-                             f"(default {defaults.constraints})")
-    parser.add_argument("--ranker", choices=RANKERS, default=defaults.ranker,
-                        help="exact kernel RankSVM, or the Nyström + primal FastRankSVM "
-                             f"(linear in the number of constraints; default {defaults.ranker})")
-    parser.add_argument("--rank-pairs", type=_positive_int, default=defaults.n_pairs,
-                        help=f"sampled earlier-later pairs (default {defaults.n_pairs})")
-    parser.add_argument("--gamma", type=_finite_float, default=defaults.gamma,
-                        help=f"Gaussian kernel width on [0, 1]-scaled states "
-                             f"(default {defaults.gamma})")
-    parser.add_argument("--C", type=_finite_float, default=defaults.C,
-                        help=f"cost of a violated ranking constraint (default {defaults.C})")
-    _add_model_free_options(parser, defaults.pairs, defaults.kappa)
-
-
-def _add_model_free_options(parser: argparse.ArgumentParser, pairs: int, kappa: float) -> None:
-    parser.add_argument("--method", choices=METHODS, default="diva",
-                        help="diva: model-based look-ahead; diva-mf: model-free Qutility "
-                             "(default diva)")
-    parser.add_argument("--pairs", type=_positive_int, default=pairs,
-                        help=f"diva-mf: kappa-close transition pairs (default {pairs})")
-    parser.add_argument("--kappa", type=_kappa, default=kappa,
-                        help=f"diva-mf: closeness, fraction of the state diameter, in (0, 1] "
-                             f"(default {kappa})")
-
-
 BICYCLE_MODELS = ("mujoco", "randlov")  # diva.study.bicycle.MODELS, checked by a test
 
 
@@ -117,14 +76,13 @@ def _show(value) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
-def _add_config_flags(parser: argparse.ArgumentParser) -> None:
-    """One flag per `BicycleConfig` field, its help from the field's metadata and its
-    default shown for each base setting (the flags are derived, not listed by hand)."""
-    from diva.study.bicycle import BicycleConfig
-
-    bases = _bicycle_bases()
-    for field in dataclasses.fields(BicycleConfig):
-        if field.name in _BICYCLE_FIXED:
+def _add_config_flags(parser: argparse.ArgumentParser, config_class, bases: dict,
+                      skip: tuple[str, ...] = ()) -> None:
+    """One flag per field of the study config `config_class` (but `skip`), its help from
+    the field's metadata and its default shown for each base setting in `bases`: the
+    flags are derived, not listed by hand. Every flag defaults to None ("not given")."""
+    for field in dataclasses.fields(config_class):
+        if field.name in skip:
             continue
         meta = field.metadata
         shown = {name: _show(getattr(base, field.name)) for name, base in bases.items()}
@@ -139,21 +97,32 @@ def _add_config_flags(parser: argparse.ArgumentParser) -> None:
         elif isinstance(field.default, int):
             kwargs["type"] = _positive_int
         elif isinstance(field.default, float):
-            kwargs["type"] = _finite_float
+            kwargs["type"] = _checked_float(meta["check"]) if "check" in meta else _finite_float
         elif field.name.endswith("features"):
             kwargs["type"] = _features
             kwargs["metavar"] = "NAMES"
         parser.add_argument(flag, **kwargs)
 
 
-def _kappa(text: str) -> float:
-    try:
-        return check_kappa(_finite_float(text))
-    except InvalidInputError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}") from None
+def _checked_float(check):
+    """An argparse type: a finite float that also passes the field's own `check`."""
+    def parse(text: str) -> float:
+        try:
+            return check(_finite_float(text))
+        except InvalidInputError as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+    return parse
+
+
+def _given(args, config_class, skip: tuple[str, ...] = ()) -> dict:
+    """The config fields given on the command line."""
+    return {field.name: getattr(args, field.name) for field in dataclasses.fields(config_class)
+            if field.name not in skip and getattr(args, field.name) is not None}
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from diva.study.bicycle import BicycleConfig
+
     parser = _Parser(prog="diva", description=__doc__)
     parser.add_argument("--version", action="version", version=f"diva-rl {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -165,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     hill = commands.add_parser(
         "hill-car", help="learn a utility from one MSS and drive the hill car with it")
     _add_run_options(hill)
-    _add_hill_car_options(hill, HillCarConfig())
+    _add_config_flags(hill, HillCarConfig, {"hill-car": HillCarConfig()}, skip=("seed",))
 
     bike = commands.add_parser(
         "bicycle", help="learn utilities from Murphy sequences and balance the bicycle",
@@ -185,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "(default diva)")
     bike.add_argument("--jobs", type=int, default=-1,
                       help="parallel runs (default -1: all cores)")
-    _add_config_flags(bike)
+    _add_config_flags(bike, BicycleConfig, _bicycle_bases(), skip=_BICYCLE_FIXED)
 
     sweep = commands.add_parser(
         "sweep", help="resumable sweeps stored in SQLite (the friction sweep of Fig. 2)")
@@ -293,9 +262,7 @@ def _bicycle(args) -> int:
     from diva.study.bicycle import BicycleConfig, run_many
 
     base = _bicycle_bases()["paper" if args.recipe == "paper" else args.model]
-    changes = {field.name: getattr(args, field.name) for field in dataclasses.fields(
-        BicycleConfig) if field.name not in _BICYCLE_FIXED
-        and getattr(args, field.name) is not None}
+    changes = _given(args, BicycleConfig, _BICYCLE_FIXED)
     for name in ("features", "q_features"):
         if changes.get(name) == "all":
             changes[name] = None
@@ -329,11 +296,7 @@ def _bicycle(args) -> int:
 
 
 def _hill_car_config(args) -> HillCarConfig:
-    return HillCarConfig(friction=args.friction, episodes=args.episodes,
-                         mss_length=args.mss_length, constraints=args.constraints,
-                         n_pairs=args.rank_pairs, gamma=args.gamma, C=args.C, seed=args.seed,
-                         ranker=args.ranker,
-                         method=args.method, pairs=args.pairs, kappa=args.kappa)
+    return HillCarConfig(seed=args.seed, **_given(args, HillCarConfig, ("seed",)))
 
 
 def _print_human(result: dict, wall: float) -> None:
@@ -360,6 +323,7 @@ def _print_human(result: dict, wall: float) -> None:
 
 
 def _run_hill_car(config: HillCarConfig, args) -> int:
+    config.validate()
     start = time.perf_counter()
     print(f"diva: hill car, friction {config.friction}, {config.episodes} episodes ...",
           file=sys.stderr)

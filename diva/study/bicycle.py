@@ -22,7 +22,7 @@ from tqdm.auto import tqdm
 
 from diva import tasks
 from diva.actions import reflected_actions
-from diva.checks import check_choice, check_int, check_kappa, check_real
+from diva.checks import check_int, check_kappa, check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
 from diva.fast_ranking import RANKERS, make_ranker
@@ -32,7 +32,8 @@ from diva.mss import behaviour_index, murphy_sequences, set_start, simulate_sequ
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
 from diva.ranking import MAX_EXACT_CONSTRAINTS
 from diva.simulator import MuJoCoSimulator, preserved
-from diva.study import METHODS
+from diva.study import METHODS, validate_fields
+from diva.study import config_field as _field
 from diva.tasks.bicycle import (
     CONTROL_SYMMETRY,
     FALL_TILT,
@@ -47,11 +48,6 @@ from diva.tasks.randlov import RandlovBicycle
 MODELS = ("mujoco", "randlov")
 
 
-def _field(default, help: str, **metadata):
-    """A config field with its CLI help (the `diva bicycle` flags are derived from these)."""
-    return dataclasses.field(default=default, metadata={"help": help, **metadata})
-
-
 @dataclasses.dataclass
 class BicycleConfig:
     """One DIVA bicycle setting; the defaults are the paper's recipe."""
@@ -59,7 +55,7 @@ class BicycleConfig:
     model: str = _field("mujoco", "MuJoCo bicycle or Randløv's analytic equations",
                         choices=MODELS)
     mss: int = _field(20, "number of Murphy sequences")
-    length: int = _field(5, "states per MSS, >= 2 (with --until fall: at most)")
+    length: int = _field(5, "states per MSS, >= 2 (with --until fall: at most)", minimum=2)
     stride: int = _field(1, "control steps between recorded MSS states")
     until: str = _field("length", "what ends an MSS: its length, or the fall",
                         choices=("length", "fall"))
@@ -88,7 +84,8 @@ class BicycleConfig:
                          choices=METHODS)
     transitions: int = _field(5000, "diva-mf: transitions along random-control falls")
     pairs: int = _field(5000, "diva-mf: kappa-close transition pairs")
-    kappa: float = _field(0.01, "diva-mf: closeness, a fraction of the state diameter")
+    kappa: float = _field(0.01, "diva-mf: closeness, a fraction of the state diameter, in "
+                                "(0, 1]", check=check_kappa)
     q_gamma: float = _field(10.0, "diva-mf: kernel width of the Qutility")
     q_C: float = _field(1.0, "diva-mf: cost of a violated Qutility constraint")
     q_hold: int = _field(1, "diva-mf: each transition's action is held this many control "
@@ -103,15 +100,7 @@ class BicycleConfig:
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if "choices" in field.metadata:
-                check_choice(field.name, value, field.metadata["choices"])
-            elif isinstance(field.default, bool):
-                if not isinstance(value, bool):
-                    raise InvalidInputError(f"{field.name} must be True or False, got {value!r}")
-            elif isinstance(field.default, int):
-                check_int(field.name, value, 2 if field.name == "length" else 1)
+        validate_fields(self)
         for name in ("start_angle", "start_rate"):
             check_real(name, getattr(self, name), 0.0)
         for name in ("gamma", "C", "q_gamma", "q_C"):

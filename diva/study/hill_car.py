@@ -11,15 +11,16 @@ import dataclasses
 import time
 
 from diva import tasks
-from diva.checks import check_choice, check_int, check_kappa, check_real
+from diva.checks import check_kappa, check_real
 from diva.evaluation import evaluate, summarize
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.lookahead import GreedyPolicy
 from diva.mss import murphy_sequences
 from diva.qutility import QPolicy, Qutility, sample_transitions
-from diva.ranking import RankSVM
+from diva.ranking import CONSTRAINTS, RankSVM
 from diva.simulator import MuJoCoSimulator
-from diva.study import METHODS
+from diva.study import METHODS, validate_fields
+from diva.study import config_field as _field
 
 
 @dataclasses.dataclass
@@ -27,35 +28,39 @@ class HillCarConfig:
     """Model-based DIVA on the hill car (defaults: the paper's MSS, ranker by measurement;
     see docs/hill_car.md)."""
 
-    friction: float = 0.01
-    mss_length: int = 1000  # states in the one MSS
-    behaviour: str = "neutral"
-    start: str = "target"  # the goal at rest
-    ranker: str = "exact"  # "exact" (RankSVM) or "fast" (FastRankSVM, Nyström + primal)
-    constraints: str = "sampled"
-    n_pairs: int = 2000
-    gamma: float = 1.0  # on states scaled to [0, 1]
-    C: float = 10.0
-    depth: int = 1
-    episodes: int = 20
-    seed: int = 0
+    friction: float = _field(0.01, "fraction of speed lost per control step, in [0, 0.05]")
+    mss_length: int = _field(1000, "states in the one MSS from the goal", minimum=2)
+    behaviour: str = _field("neutral", "the MSS's constant action (or 'random')")
+    start: str = _field("target", "where the MSS starts: 'target' (the goal at rest), "
+                                  "'random' or 'reset'")
+    ranker: str = _field("exact", "exact kernel RankSVM, or the Nyström + primal "
+                                  "FastRankSVM (linear in the number of constraints)",
+                         choices=RANKERS)
+    constraints: str = _field("sampled", "which MSS pairs become ranking constraints",
+                              choices=CONSTRAINTS)
+    n_pairs: int = _field(2000, "sampled earlier-later pairs", flag="rank-pairs")
+    gamma: float = _field(1.0, "Gaussian kernel width on [0, 1]-scaled states")
+    C: float = _field(10.0, "cost of a violated ranking constraint")
+    depth: int = _field(1, "look-ahead depth")
+    episodes: int = _field(20, "evaluation episodes from seeded valley starts")
+    seed: int = _field(0, "seed of everything", minimum=0)
     # Model-free DIVA (method="diva-mf"): a Qutility from random transitions.
-    method: str = "diva"  # "diva" (model-based look-ahead) or "diva-mf" (Qutility)
-    transitions: int = 1000  # (s, a, s') from uniform random states, random actions
-    pairs: int = 500  # κ-close transition pairs ranked by utility gain (the paper's 500)
-    kappa: float = 0.1  # closeness as a fraction of the state-set diameter (the paper's)
-    q_gamma: float = 5.0
-    q_C: float = 10.0
+    method: str = _field("diva", "diva: model-based look-ahead; diva-mf: model-free Qutility",
+                         choices=METHODS)
+    transitions: int = _field(1000, "diva-mf: (s, a, s') from uniform random states")
+    pairs: int = _field(500, "diva-mf: kappa-close transition pairs (the paper's 500)")
+    kappa: float = _field(0.1, "diva-mf: closeness, a fraction of the state diameter, in "
+                               "(0, 1]", check=check_kappa)
+    q_gamma: float = _field(5.0, "diva-mf: kernel width of the Qutility")
+    q_C: float = _field(10.0, "diva-mf: cost of a violated Qutility constraint")
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
         check_real("friction", self.friction)  # its range is the task's to check
-        check_choice("ranker", self.ranker, RANKERS)
-        check_choice("method", self.method, METHODS)
+        validate_fields(self)
+        for name in ("gamma", "C", "q_gamma", "q_C"):
+            check_real(name, getattr(self, name), 0.0, low_open=True)
         check_kappa(self.kappa)
-        check_int("mss_length", self.mss_length, 2)
-        for name in ("n_pairs", "depth", "episodes", "transitions", "pairs"):
-            check_int(name, getattr(self, name))
 
 
 def make_hill_car(config: HillCarConfig):
