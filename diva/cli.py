@@ -52,9 +52,6 @@ def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = 
                              + (f" (default {rrd_default})" if rrd_default else ""))
 
 
-BICYCLE_MODELS = ("mujoco", "randlov")  # diva.study.bicycle.MODELS, checked by a test
-
-
 def _bicycle_bases() -> dict:
     from diva.study.bicycle import BicycleConfig, default_variant
 
@@ -121,7 +118,7 @@ def _given(args, config_class, skip: tuple[str, ...] = ()) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from diva.study.bicycle import BicycleConfig
+    from diva.study.bicycle import MODELS, BicycleConfig
 
     parser = _Parser(prog="diva", description=__doc__)
     parser.add_argument("--version", action="version", version=f"diva-rl {__version__}")
@@ -147,7 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_options(bike)
     bike.add_argument("--runs", type=_positive_int, default=1,
                       help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")
-    bike.add_argument("--model", choices=BICYCLE_MODELS, default="mujoco",
+    bike.add_argument("--model", choices=MODELS, default="mujoco",
                       help="MuJoCo bicycle or Randløv's analytic equations (default mujoco)")
     bike.add_argument("--recipe", choices=("diva", "paper"), default="diva",
                       help="base setting: the model's DIVA variant or the paper's recipe "

@@ -124,8 +124,10 @@ def test_cli_bicycle_flags_follow_the_config():
     from diva import cli
     from diva.study import bicycle
 
-    assert cli.BICYCLE_MODELS == bicycle.MODELS
-    text = cli.build_parser().parse_args(["bicycle", "--features", "tilt,tilt_rate",
+    parser = cli.build_parser()
+    for model in bicycle.MODELS:  # every model of the study is a --model choice
+        assert parser.parse_args(["bicycle", "--model", model]).model == model
+    text = parser.parse_args(["bicycle", "--features", "tilt,tilt_rate",
                                           "--q-mirror", "--initial-tilt", "4"])
     assert text.features == ("tilt", "tilt_rate") and text.q_mirror and text.initial_tilt == 4.0
 

@@ -10,29 +10,31 @@
 The method never imports this package; the CLI (`diva.cli`) is built on it.
 """
 
+import dataclasses
+
+from diva.checks import check_choice, check_int
+from diva.errors import InvalidInputError
+
 METHODS = ("diva", "diva-mf")  # model-based look-ahead, model-free Qutility
 
 
 def config_field(default, help: str, **metadata):
     """A field of a study config with its CLI help (the `diva` flags are derived from
     these; ``choices=`` lists the valid values, ``flag=`` renames the flag, ``minimum=``
-    bounds an integer, ``check=`` is a value check the CLI applies while parsing)."""
-    import dataclasses
-
+    bounds an integer, ``check=`` is a value check, applied by `validate_fields` and by
+    the CLI while parsing)."""
     return dataclasses.field(default=default, metadata={"help": help, **metadata})
 
 
 def validate_fields(config) -> None:
-    """Checks every field of a study config by its declared kind: choices, booleans,
-    integers (>= their ``minimum``, default 1). Raises `InvalidInputError`."""
-    import dataclasses
-
-    from diva.checks import check_choice, check_int
-    from diva.errors import InvalidInputError
-
+    """Checks every field of a study config by its declared kind: its own ``check``,
+    choices, booleans, integers (>= their ``minimum``, default 1). Raises
+    `InvalidInputError`."""
     for field in dataclasses.fields(config):
         value = getattr(config, field.name)
-        if "choices" in field.metadata:
+        if "check" in field.metadata:
+            field.metadata["check"](value)
+        elif "choices" in field.metadata:
             check_choice(field.name, value, field.metadata["choices"])
         elif isinstance(field.default, bool):
             if not isinstance(value, bool):

@@ -105,7 +105,6 @@ class BicycleConfig:
             check_real(name, getattr(self, name), 0.0)
         for name in ("gamma", "C", "q_gamma", "q_C"):
             check_real(name, getattr(self, name), 0.0, low_open=True)
-        check_kappa(self.kappa)
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)
         # The exact ranker's memory bound, checked before any work (mirroring doubles).

@@ -60,7 +60,6 @@ class HillCarConfig:
         validate_fields(self)
         for name in ("gamma", "C", "q_gamma", "q_C"):
             check_real(name, getattr(self, name), 0.0, low_open=True)
-        check_kappa(self.kappa)
 
 
 def make_hill_car(config: HillCarConfig):
