@@ -4,7 +4,9 @@ The data flow: `murphy_sequences` (bad behaviour on a dm_control task) -> `RankS
 `FastRankSVM` (the utility U; `FeatureUtility` when it sees only some state components)
 -> `GreedyPolicy` (look-ahead through the simulator) or, model-free, `Qutility` +
 `QPolicy` -> `evaluate`. The task hooks the method reads are declared in `TaskHooks`; bad
-input raises `InvalidInputError`. The paper's study is `diva.study`, the CLI `diva.cli`.
+input raises `InvalidInputError`. Beyond the paper, `diva.iteration` improves a utility
+from its greedy policy's own runs (rank policy iteration). The paper's study is
+`diva.study`, the CLI `diva.cli`.
 """
 
 from diva import _gl  # noqa: F401  (sets MUJOCO_GL before dm_control is imported)

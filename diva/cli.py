@@ -363,7 +363,12 @@ def _bicycle(args) -> int:
         return 0
     for episode in result["episodes"]:
         outcome = "balanced" if episode["success"] else "fell"
-        print(f"  run seed {episode['seed']:>3}: {episode['steps']:>6} steps, {outcome}")
+        chosen = ("" if "iterations" not in episode else
+                  f" (rank iteration {episode['selected_iteration']} selected of "
+                  f"{len(episode['iterations']) - 1} run, {episode['transitions']:,} "
+                  "transitions)")
+        print(f"  run seed {episode['seed']:>3}: {episode['steps']:>6} steps, {outcome}"
+              + chosen)
     s = result["summary"]
     print(f"balanced {s['balanced']} of {s['runs']} runs ({config.steps} steps), median "
           f"steps {s['median_steps']:g}, label truthfulness {s['label_truthfulness']:.2f}, "
@@ -392,6 +397,7 @@ def _suite(args) -> int:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")
         return 0
+    _print_iterations(result, "held-out mean steps to the event")
     for e in result["episodes"]:
         first = "never" if e["first_success"] is None else f"first at step {e['first_success']}"
         print(f"  episode seed {e['seed']:>3}: return {e['return']:7.1f}, goal {first}, "
@@ -404,6 +410,14 @@ def _suite(args) -> int:
     if "recording" in result:
         print(f"rerun recording: {result['recording']}")
     return 0
+
+
+def _print_iterations(result: dict, what: str) -> None:
+    """One line per rank-iteration iterate (``--iterations``), the selected one marked."""
+    for it in result.get("iterations", ()):
+        print(f"  iteration {it['iteration']}: {what} {abs(it['holdout_score']):g}, "
+              f"{it['transitions']:,} transitions so far"
+              + (" (selected)" if it["iteration"] == result["selected_iteration"] else ""))
 
 
 def _hill_car_config(args) -> HillCarConfig:
@@ -420,6 +434,7 @@ def _print_human(result: dict, wall: float) -> None:
           f"{result['utility']['constraints']} constraints"
           + (f" ({result['utility']['support_vectors']} support states)"
              if config["ranker"] == "exact" else ""))
+    _print_iterations(result, "held-out mean steps to the goal")
     for episode in result["episodes"]:
         outcome = "reached the goal" if episode["success"] else "time limit"
         print(f"  episode seed {episode['seed']:>3}: {episode['steps']:>4} steps, {outcome}")

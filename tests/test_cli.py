@@ -29,6 +29,11 @@ def test_json_output_is_exactly_one_object():
         (["hill-car", "--episodes", "0"], "in [1, 100,000]"),
         (["hill-car", "--mss-length", "1"], "--mss-length"),
         (["hill-car", "--gamma", "-1"], "gamma"),
+        (["hill-car", "--iterations", "1", "--method", "diva-mf"], "needs method 'diva'"),
+        (["hill-car", "--iterations", "101"], "in [0, 100]"),
+        (["bicycle", "--iterations", "1", "--method", "diva-mf"], "needs method 'diva'"),
+        (["suite", "cartpole", "balance", "--iterations", "1", "--method", "hand"],
+         "needs method 'diva'"),
         (["fly"], "invalid choice"),
     ],
 )

@@ -45,6 +45,32 @@ def test_config_hash_separates_configurations_not_seeds():
     assert Job("sarsa", 0.01, 0, 100).config_hash() != Job("sarsa", 0.01, 0, 50).config_hash()
 
 
+def test_diva_iter_jobs_are_their_own_configuration():
+    iterated = Job("diva-iter", 0.01, 0).config()
+    assert iterated["iterations"] == sweep.ITERATIONS and iterated["method"] == "diva-iter"
+    plain = Job("diva", 0.01, 0).config()
+    # The rank-iteration fields stay out of plain DIVA's configuration: the hashes of
+    # runs stored before rank iteration existed are unchanged.
+    assert "iterations" not in plain and "holdout" not in plain
+    assert Job("diva-iter", 0.01, 0).config_hash() != Job("diva", 0.01, 0).config_hash()
+    assert sweep.hill_car_config(Job("diva-iter", 0.01, 7)).method == "diva"
+
+
+def test_a_diva_iter_job_reports_its_transitions_and_iterations(monkeypatch):
+    monkeypatch.setattr(sweep, "ITERATIONS", 1)
+    from diva.study import hill_car
+
+    original = hill_car.HillCarConfig
+
+    def small(**kwargs):  # a tiny budget: 2 greedy runs, 1 held-out start
+        return original(**kwargs, iteration_runs=2, holdout=1, mss_length=300, n_pairs=300)
+
+    monkeypatch.setattr(hill_car, "HillCarConfig", small)
+    metrics = sweep.run_job(Job("diva-iter", 0.01, 2))
+    assert [h["iteration"] for h in metrics["iterations"]][:1] == [0]
+    assert metrics["transitions"] == metrics["iterations"][-1]["transitions"] > 299
+
+
 def test_rerun_skips_finished_runs(tmp_path, fake):
     db = tmp_path / "runs.sqlite"
     jobs = friction_jobs([0.0, 0.01], ["diva", "sarsa"], 3)

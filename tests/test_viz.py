@@ -62,6 +62,19 @@ def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
     assert rows["/phase/trajectory/0"] == steps + 2
 
 
+def test_hill_car_recording_shows_every_rank_iterate(tmp_path):
+    config = hill_car.HillCarConfig(friction=0.01, mss_length=400, n_pairs=400, episodes=1,
+                                    iterations=1, iteration_runs=2, holdout=1)
+    result, artifacts = hill_car.hill_car_run(config, record=True)
+    path = record_hill_car(tmp_path / "it.rrd", result, artifacts, grid_shape=(8, 12))
+    kinds = archetypes(path)
+    for it in artifacts.history:
+        assert kinds[f"/iterations/{it.iteration}/utility"] == {"DepthImage"}
+        assert kinds[f"/iterations/{it.iteration}/decisions"] == {"SegmentationImage"}
+    assert f"/iterations/{len(artifacts.history)}/utility" not in kinds
+    assert kinds["/iterations"] == {"AnnotationContext"}
+
+
 def test_bicycle_recording_replays_the_bodies(tmp_path):
     from diva.study.bicycle import BicycleConfig
 

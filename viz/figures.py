@@ -164,3 +164,24 @@ def bicycle_trajectory(states: np.ndarray, dt: float, path, title: str = "") -> 
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, fontsize=8)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def decision_maps(panels: dict, extent, names, path, title: str = "") -> Path:
+    """A row of hill-car decision maps (action indices on a (speed, position) grid, row 0
+    the highest speed), one panel per entry of `panels` (title -> map)."""
+    from matplotlib.patches import Patch
+
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.3 * len(panels), 3.4), dpi=110,
+                             squeeze=False)
+    for ax, (label, actions) in zip(axes[0], panels.items(), strict=True):
+        ax.imshow(_action_image(actions, names), extent=extent, aspect="auto")
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("position x (m)")
+    axes[0, 0].set_ylabel("speed dx/dt (m/s)")
+    fig.legend(handles=[Patch(color=ACTION_COLOURS[n], label=n) for n in names
+                        if n in ACTION_COLOURS], loc="lower center", ncol=len(names),
+               frameon=False, fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    return _save(fig, path)

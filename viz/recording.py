@@ -53,13 +53,19 @@ def _growing() -> list:
                                  end=rrb.TimeRangeBoundary.cursor_relative())]
 
 
-def _blueprint(scene: str | None, phase: str | None, series: str) -> rrb.Blueprint:
+def _blueprint(scene: str | None, phase: str | None, series: str,
+               iterations: int = 0) -> rrb.Blueprint:
     views = []
     if scene is not None:
         views.append(rrb.Spatial3DView(origin="/world", name=scene))
     right = []
     if phase is not None:
         right.append(rrb.Spatial2DView(origin="/phase", name=phase, time_ranges=_growing()))
+    if iterations:
+        # One small phase view per rank-iteration iterate: U_k and its greedy decisions.
+        right.append(rrb.Horizontal(*(
+            rrb.Spatial2DView(origin=f"/iterations/{k}", name=f"U_{k} and its decisions")
+            for k in range(iterations))))
     right.append(rrb.TimeSeriesView(origin=series, name="time series"))
     views.append(rrb.Vertical(*right))
     return _with_panels(rrb.Horizontal(*views))
@@ -98,9 +104,9 @@ def _field(recording, values: np.ndarray, dims: tuple[str, str], entity="phase/u
                                        value_range=(lo, hi)), static=True)
 
 
-def _annotate_actions(recording, names) -> None:
+def _annotate_actions(recording, names, root: str = "phase") -> None:
     palette = [ACTION_RGB.get(n, _SERIES_RGB[(k + 1) % 10]) for k, n in enumerate(names)]
-    recording.log("phase", rr.AnnotationContext(
+    recording.log(root, rr.AnnotationContext(
         [rr.AnnotationInfo(id=k, label=n, color=palette[k]) for k, n in enumerate(names)]),
                   static=True)
 
@@ -172,8 +178,10 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
     artifacts."""
     env, ranker = artifacts.env, artifacts.ranker
     names = list(env.task.actions)
+    history = getattr(artifacts, "history", None)
     recording = _stream(path, "diva_hill_car",
-                        _blueprint("hill car", "utility, decisions, MSS, episodes", "/episode"))
+                        _blueprint("hill car", "utility, decisions, MSS, episodes", "/episode",
+                                   iterations=len(history or ())))
     _text(recording, result["config"], result["summary"])
     model = env.physics.model.ptr
     log_model(recording, model)
@@ -193,6 +201,17 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
         recording.log("mss", rr.Points2D(sequence, radii=0.004), static=True)
     recording.log("phase/decisions", rr.SegmentationImage(decision_map(env, ranker, grid),
                                                           opacity=0.6), static=True)
+    for it in history or ():
+        # Each iterate's utility and greedy decisions, beside the selected one's (phase/).
+        values = it.utility.decision_function(grid.states).reshape(grid.rows, grid.cols)
+        lo, hi = float(values.min()), float(values.max())
+        recording.log(f"iterations/{it.iteration}/utility", rr.DepthImage(
+            (values - lo).astype(np.float32), meter=1.0, colormap="viridis",
+            depth_range=(0.0, hi - lo)), static=True)
+        recording.log(f"iterations/{it.iteration}/decisions", rr.SegmentationImage(
+            decision_map(env, it.utility, grid), opacity=0.6), static=True)
+    if history:
+        _annotate_actions(recording, names, "iterations")
     policy = artifacts.policy
     if hasattr(policy, "qutility"):
         q_actions = policy.qutility.best_actions(grid.states).reshape(grid.rows, grid.cols)

@@ -10,17 +10,30 @@ the `HillCarArtifacts` behind it; `run_hill_car` returns the dict only.
 import dataclasses
 import time
 
+import numpy as np
+
 from diva import tasks
 from diva.checks import check_kappa, check_real
+from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
 from diva.fast_ranking import RANKERS, make_ranker
+from diva.iteration import Iterate, IterationSettings, Run, best_iterate, rank_iteration
 from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences
 from diva.qutility import QPolicy, Qutility, sample_transitions
-from diva.ranking import CONSTRAINTS, RankSVM, check_constraint_count, constraint_count
+from diva.ranking import (
+    CONSTRAINTS,
+    RankSVM,
+    check_constraint_count,
+    constraint_count,
+    sequence_pairs,
+)
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, METHODS, validate_fields
 from diva.study import config_field as _field
+
+MAX_ITERATIONS = 100  # rank policy iterations per run
+_HIGH_SEED = 2**31  # the iterations' starts are seeded above every evaluation seed
 
 
 @dataclasses.dataclass
@@ -55,6 +68,15 @@ class HillCarConfig:
                                "(0, 1]", check=check_kappa)
     q_gamma: float = _field(5.0, "diva-mf: kernel width of the Qutility")
     q_C: float = _field(10.0, "diva-mf: cost of a violated Qutility constraint")
+    # Rank policy iteration (method="diva"): U improved from the greedy policy's own runs.
+    iterations: int = _field(0, "rank policy iteration: at most this many improvements of "
+                                "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
+                             maximum=MAX_ITERATIONS)
+    iteration_runs: int = _field(8, "iterations: greedy runs per iteration (half from "
+                                    "valley starts, half from random states)",
+                                 maximum=MAX_RUNS)
+    holdout: int = _field(4, "iterations: held-out starts that decide when to stop",
+                          maximum=MAX_RUNS)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -66,12 +88,52 @@ class HillCarConfig:
         check_lookahead(3, self.depth, 1)
         check_constraint_count(constraint_count([self.mss_length], self.constraints,
                                                 self.n_pairs), self.ranker)
+        if self.iterations and self.method != "diva":
+            raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
 
 
 def make_hill_car(config: HillCarConfig):
     """The hill-car environment of `config` (episode starts seeded by `evaluate`)."""
     return tasks.load("hill_car", "reach_top",
                       task_kwargs={"friction": config.friction, "random": config.seed})
+
+
+def iterate_hill_car_utility(env, config: HillCarConfig, ranker, sequences,
+                             progress: bool = False, stop: bool = True) -> list[Iterate]:
+    """Rank policy iteration from the plain utility `ranker` (`diva.iteration`): greedy
+    runs from valley starts and uniformly random states, a fixed held-out set of valley
+    starts, the goal as the event. Every start is seeded from `config.seed` above 2**31,
+    apart from the evaluation's seeds."""
+    rng = np.random.default_rng([config.seed, 1])
+    holdout_seed = _HIGH_SEED + int(rng.integers(2**30))
+
+    def runs(utility, episodes, seed, starts=None):
+        done = evaluate(env, GreedyPolicy(env, utility, depth=config.depth),
+                        episodes=episodes, seed=seed, record=True, starts=starts)
+        return [Run(e["states"][: e["first_success"] + 1], True) if e["reached"]
+                else Run(e["states"], False) for e in done]
+
+    def rollouts(utility, k):
+        seed = _HIGH_SEED + int(np.random.default_rng([config.seed, 2, k]).integers(2**30))
+        valley = config.iteration_runs // 2
+        return (runs(utility, valley, seed)
+                + runs(utility, config.iteration_runs - valley, seed + valley, "random"))
+
+    states = np.concatenate(sequences)
+    better, worse = sequence_pairs([len(s) for s in sequences], config.constraints,
+                                   config.n_pairs, rng)
+
+    def fit(b, w):
+        return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
+                           random_state=config.seed).fit_pairs(b, w)
+
+    return rank_iteration(
+        ranker, (states[better], states[worse]), rollouts=rollouts,
+        holdout=lambda utility: runs(utility, config.holdout, holdout_seed), fit=fit,
+        kind="goal", iterations=config.iterations,
+        transitions=sum(len(s) - 1 for s in sequences),
+        settings=IterationSettings(runs=config.iteration_runs, holdout=config.holdout),
+        rng=rng, stop=stop, progress=progress)
 
 
 def learn_hill_car_utility(env, config: HillCarConfig,
@@ -97,6 +159,8 @@ class HillCarArtifacts:
       sequences: the MSS it was ranked from.
       episodes: the evaluation episodes (with ``states`` and ``actions`` if recorded).
       policy: the greedy policy (`GreedyPolicy`, or `QPolicy` for ``diva-mf``).
+      history: the rank-iteration iterates (``config.iterations > 0``), plain DIVA first;
+        `ranker` is then the one selected on the held-out starts.
     """
 
     env: object
@@ -104,6 +168,7 @@ class HillCarArtifacts:
     sequences: list
     episodes: list[dict]
     policy: object
+    history: list | None = None
 
 
 def hill_car_run(config: HillCarConfig, progress: bool = False,
@@ -123,6 +188,17 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
     ranker, sequences = learn_hill_car_utility(env, config, world)
     t1 = time.perf_counter()
     extra = {}
+    history = None
+    used = config.mss_length - 1  # control steps run to learn (the MSS)
+    if config.iterations:
+        history = iterate_hill_car_utility(env, config, ranker, sequences, progress)
+        chosen = best_iterate(history)
+        ranker = chosen.utility
+        used = history[-1].transitions  # the loop stopped: every run counted
+        extra = {"iterations": [{"iteration": h.iteration, "holdout_score": h.holdout_score,
+                                 "transitions": h.transitions, **h.stats}
+                                for h in history],
+                 "selected_iteration": chosen.iteration}
     if config.method == "diva":
         policy = GreedyPolicy(env, ranker, depth=config.depth)
     else:
@@ -133,6 +209,7 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
                             random_state=config.seed).fit(transitions, ranker)
         policy = QPolicy(env, qutility)
         extra = {"pair_sampling": qutility.pair_stats_}
+        used += config.transitions
     t_policy = time.perf_counter()
     episodes = evaluate(env, policy, episodes=config.episodes, seed=config.seed,
                         record=record, progress=progress)
@@ -146,9 +223,10 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
                     "evaluate_s": t2 - t_policy},
         "utility": {"support_vectors": len(getattr(ranker, "dual_coef_", ())),
                     "constraints": ranker.n_constraints_},
+        "transitions": used,
         **extra,
     }
-    return result, HillCarArtifacts(env, ranker, sequences, episodes, policy)
+    return result, HillCarArtifacts(env, ranker, sequences, episodes, policy, history)
 
 
 def run_hill_car(config: HillCarConfig, progress: bool = False) -> dict:

@@ -76,7 +76,7 @@ def _test(a: np.ndarray, b: np.ndarray) -> str:
 def markdown_table(stats: dict) -> str:
     """The Fig. 2 table: per friction and method, successes / failures / steps (mean ± sd), and
     the test between DIVA and SARSA."""
-    methods = [m for m in ("diva", "diva-mf", "sarsa") if m in stats]
+    methods = [m for m in ("diva", "diva-mf", "diva-iter", "sarsa") if m in stats]
     methods += sorted(m for m in stats if m not in methods)
     frictions = sorted({f for m in methods for f in stats[m]["friction"]})
     head = "| friction | " + " | ".join(

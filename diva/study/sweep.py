@@ -31,7 +31,8 @@ from diva.errors import InvalidInputError
 from diva.study import MAX_JOBS, MAX_RUNS, parallel
 from diva.study import METHODS as DIVA_METHODS
 
-METHODS = (*DIVA_METHODS, "sarsa")
+METHODS = (*DIVA_METHODS, "diva-iter", "sarsa")
+ITERATIONS = 3  # diva-iter: at most this many rank policy iterations (docs/rank_iteration.md)
 DEFAULT_DB = "diva-sweeps.sqlite"
 
 _SCHEMA = """
@@ -65,16 +66,19 @@ class Job:
     def config(self) -> dict:
         """The full configuration of the run, without its seed."""
         from diva.baselines import SarsaConfig
-        from diva.study.hill_car import HillCarConfig
 
         if self.method == "sarsa":
             params = dataclasses.asdict(SarsaConfig(episodes=self.sarsa_episodes))
         else:
-            params = dataclasses.asdict(HillCarConfig(friction=self.friction,
-                                                      method=self.method, episodes=1))
+            params = dataclasses.asdict(hill_car_config(self))
             params.pop("seed")
-        return {"task": "hill_car/reach_top", "method": self.method,
-                "friction": self.friction, **params}
+            if self.method != "diva-iter":
+                # Configurations from before rank iteration existed keep their hashes.
+                for name in ("iterations", "iteration_runs", "holdout"):
+                    params.pop(name)
+        # The job's method last: diva-iter runs HillCarConfig's method "diva".
+        return {"task": "hill_car/reach_top", **params, "method": self.method,
+                "friction": self.friction}
 
     def config_hash(self) -> str:
         """The first 16 hex digits of the SHA-256 of `config` (the store's key, with the seed)."""
@@ -118,7 +122,8 @@ def parse_frictions(spec: str) -> list[float]:
 
 
 def parse_methods(spec: str) -> list[str]:
-    """A comma list of methods (diva, diva-mf, sarsa) -> the list; raises on unknown ones."""
+    """A comma list of methods (diva, diva-mf, diva-iter, sarsa) -> the list; raises on
+    unknown ones."""
     methods = [m.strip() for m in spec.split(",") if m.strip()]
     bad = [m for m in methods if m not in METHODS]
     if not methods or bad:
@@ -141,12 +146,24 @@ def friction_jobs(frictions: Iterable[float], methods: Iterable[str], runs: int,
             for friction in frictions for method in methods for seed in range(runs)]
 
 
+def hill_car_config(job: Job):
+    """The `HillCarConfig` of a DIVA job (``diva-iter``: model-based DIVA with up to
+    `ITERATIONS` rank policy iterations), one evaluation episode from its seed."""
+    from diva.study.hill_car import HillCarConfig
+
+    if job.method == "diva-iter":
+        return HillCarConfig(friction=job.friction, method="diva", iterations=ITERATIONS,
+                             episodes=1, seed=job.seed)
+    return HillCarConfig(friction=job.friction, method=job.method, episodes=1,
+                         seed=job.seed)
+
+
 def run_job(job: Job) -> dict:
     """Runs one job; returns its metrics (JSON-ready)."""
     from diva import tasks
     from diva.baselines import SarsaConfig, SarsaLambda
     from diva.evaluation import evaluate
-    from diva.study.hill_car import HillCarConfig, run_hill_car
+    from diva.study.hill_car import run_hill_car
 
     start = time.perf_counter()
     if job.method == "sarsa":
@@ -159,14 +176,14 @@ def run_job(job: Job) -> dict:
                    "transitions": learner.transitions,
                    "learning_curve": learner.learning_curve}
     else:
-        config = HillCarConfig(friction=job.friction, method=job.method, episodes=1,
-                               seed=job.seed)
-        result = run_hill_car(config)
+        result = run_hill_car(hill_car_config(job))
         learned = start + result["timings"]["learn_s"]
         (episode,) = result["episodes"]
         metrics = {"steps": episode["steps"], "success": episode["success"],
-                   "transitions": config.mss_length - 1 + (
-                       config.transitions if job.method == "diva-mf" else 0)}
+                   "transitions": result["transitions"]}
+        if "iterations" in result:
+            metrics["iterations"] = result["iterations"]
+            metrics["selected_iteration"] = result["selected_iteration"]
     end = time.perf_counter()
     metrics.update(learn_s=learned - start, evaluate_s=end - learned, wall_s=end - start)
     return metrics
