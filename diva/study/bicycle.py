@@ -27,6 +27,7 @@ from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.features import FeatureUtility, feature_indices, select_symmetry
+from diva.iteration import Iterate, IterationSettings, Run, best_iterate, rank_iteration
 from diva.lookahead import MAX_HOLD, GreedyPolicy, LookAhead, check_lookahead
 from diva.mss import (
     MAX_MSS_STATES,
@@ -36,7 +37,7 @@ from diva.mss import (
     simulate_sequences,
 )
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
-from diva.ranking import check_constraint_count, constraint_count
+from diva.ranking import check_constraint_count, constraint_count, sequence_pairs
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import MAX_RUNS, METHODS, parallel, validate_fields
 from diva.study import config_field as _field
@@ -56,6 +57,8 @@ MODELS = ("mujoco", "randlov")
 
 
 MAX_STEPS = 10_000_000  # control steps per episode (28 simulated hours)
+MAX_ITERATIONS = 100  # rank policy iterations per run
+_HIGH_SEED = 2**31  # the iterations' episodes are seeded above every balance episode
 
 
 @dataclasses.dataclass
@@ -110,6 +113,17 @@ class BicycleConfig:
         None, "diva-mf: state components the Qutility sees (all: every one)")
     q_ranker: str = _field("exact", "diva-mf: the Qutility's ranker (fast: for many pairs)",
                            choices=RANKERS)
+    # Rank policy iteration (method="diva"): U improved from the greedy policy's own falls.
+    iterations: int = _field(0, "rank policy iteration: at most this many improvements of "
+                                "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
+                             maximum=MAX_ITERATIONS)
+    iteration_runs: int = _field(8, "iterations: greedy runs per iteration from random "
+                                    "leans (tilt up to 7 degrees)", maximum=MAX_RUNS)
+    holdout: int = _field(4, "iterations: held-out starts that decide when to stop",
+                          maximum=MAX_RUNS)
+    iteration_steps: int = _field(1000, "iterations: step limit of each greedy run "
+                                        "(a run that lasts is cut: its merit is a bound)",
+                                  maximum=MAX_STEPS)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -132,6 +146,8 @@ class BicycleConfig:
                 check_constraint_count(count * (2 if mirror else 1), ranker)
             except InvalidInputError as error:
                 raise InvalidInputError(f"--{flag}: {error}") from None
+        if self.iterations and self.method != "diva":
+            raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
         limit = math.degrees(FALL_TILT)
         check_real("initial_tilt (degrees)", self.initial_tilt, -limit, limit, low_open=True,
                    high_open=True)
@@ -211,15 +227,17 @@ def sample_sequences(config: BicycleConfig, rng: np.random.Generator, env=None,
 
 
 def randlov_episode(config: BicycleConfig, utility, seed: int,
-                    qutility=None) -> tuple[np.ndarray, np.ndarray]:
-    """One balance episode on Randløv's model from `config.initial_state`, until the fall
-    or `config.steps`: the states (the start included) and the actions."""
+                    qutility=None, start=None, steps: int | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """One balance episode on Randløv's model from `start` (default
+    `config.initial_state`), until the fall or `steps` (default `config.steps`): the
+    states (the start included) and the actions."""
     real = RandlovBicycle(config.actions, seed=seed)
-    real.state[:] = config.initial_state
+    real.state[:] = config.initial_state if start is None else start
     planner = RandlovBicycle(config.actions, noise=0.0)
     lookahead = LookAhead(planner, utility, depth=config.depth, hold=config.hold)
     states, actions = [real.state_vector()], []
-    for _ in range(config.steps):
+    for _ in range(config.steps if steps is None else steps):
         if qutility is not None:  # model-free: no simulator at decision time
             action = int(qutility.best_actions(real.state[None, :])[0])
         else:
@@ -326,6 +344,63 @@ def learn(config: BicycleConfig, seed: int) -> Learned:
     return Learned(env, rng, sequences, ranker, FeatureUtility(ranker, indices), world)
 
 
+# Each iteration's pairs: fewer than the hill car's, as mirroring doubles them (the exact
+# ranker holds 6,000); a margin of 10 steps (0.1 s) between steps-to-fall.
+ITERATION_SETTINGS = IterationSettings(local_pairs=1000, global_pairs=1000, mss_pairs=800,
+                                       margin=10.0)
+_LEAN = np.array([0.05, math.radians(7.0), 0.2, 0.2])  # iteration starts: ±θ, ±ω, ±rates
+
+
+def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
+                            stop: bool = True, progress: bool = False) -> list[Iterate]:
+    """Rank policy iteration (`diva.iteration`, the fall as the event) from run `seed`'s
+    plain utility: greedy runs of at most `config.iteration_steps` from random leans, a
+    fixed held-out set of leans. Their seeds are drawn from `seed` above 2**31, apart
+    from every balance episode's seed."""
+    rng = np.random.default_rng([seed, 1])
+    indices = feature_indices(STATE_NAMES, config.features)
+    short = dataclasses.replace(config, steps=config.iteration_steps, initial_tilt=0.0)
+    env = make_env(short, seed) if config.model == "mujoco" else None
+
+    def runs(utility, count, base):
+        out = []
+        for i in range(count):
+            episode_seed = _HIGH_SEED + base + i
+            start = np.random.default_rng(episode_seed).uniform(-_LEAN, _LEAN)
+            if config.model == "mujoco":
+                policy = GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
+                (done,) = evaluate(env, policy, episodes=1, seed=episode_seed, record=True,
+                                   starts=[start])
+                states = done["states"]
+                fell = bool(env.task.fallen(env.physics))
+            else:
+                states, _ = randlov_episode(short, utility, episode_seed, start=start)
+                fell = len(states) - 1 < short.steps
+            out.append(Run(states, fell))
+        return out
+
+    holdout_base = int(rng.integers(2**29))
+    sequences = learned.sequences
+    stacked = np.concatenate(sequences)[:, indices]
+    better, worse = sequence_pairs([len(q) for q in sequences], config.constraints,
+                                   config.n_pairs, rng)
+
+    def fit(b, w):
+        return FeatureUtility(bicycle_ranker(config, seed).fit_pairs(b, w), indices)
+
+    return rank_iteration(
+        learned.utility, (stacked[better], stacked[worse]),
+        rollouts=lambda utility, k: runs(
+            utility, config.iteration_runs,
+            2**29 + int(np.random.default_rng([seed, 2, k]).integers(2**29))),
+        holdout=lambda utility: runs(utility, config.holdout, holdout_base), fit=fit,
+        kind="fall", iterations=config.iterations,
+        transitions=sum((len(q) - 1) * config.stride for q in sequences),
+        settings=dataclasses.replace(ITERATION_SETTINGS, runs=config.iteration_runs,
+                                     holdout=config.holdout),
+        rng=rng, features=indices, stop=stop, progress=progress)
+
+
 def run_once(config: BicycleConfig, seed: int) -> dict:
     """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright."""
     config.validate()
@@ -334,19 +409,29 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
     env = learned.env
     qutility = (fit_qutility(config, learned.utility, learned.rng, env, learned.world)
                 if config.method == "diva-mf" else None)
+    utility, extra = learned.utility, {}
+    if config.iterations:
+        history = iterate_bicycle_utility(config, learned, seed)
+        utility = best_iterate(history).utility
+        extra = {"iterations": [{"iteration": h.iteration, "holdout_score": h.holdout_score,
+                                 "transitions": h.transitions, **h.stats}
+                                for h in history],
+                 "selected_iteration": best_iterate(history).iteration,
+                 "transitions": history[-1].transitions}
     t1 = time.perf_counter()
     if config.model == "mujoco":
-        policy = (GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
+        policy = (GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
                   if qutility is None else QPolicy(env, qutility))
         (episode,) = evaluate(env, policy, episodes=1, seed=seed)
         steps = min(episode["steps"], config.steps)
         success = episode["success"] and steps >= config.steps
     else:
-        _, actions = randlov_episode(config, learned.utility, seed, qutility)
+        _, actions = randlov_episode(config, utility, seed, qutility)
         steps = len(actions)
         success = steps >= config.steps
     t2 = time.perf_counter()
-    extra = {} if qutility is None else {"pair_sampling": qutility.pair_stats_}
+    if qutility is not None:
+        extra["pair_sampling"] = qutility.pair_stats_
     extra["support_vectors"] = len(getattr(learned.ranker, "dual_coef_", ()))
     return {"seed": int(seed), "steps": int(steps), "success": bool(success), **extra,
             "mss_states": int(sum(len(s) for s in learned.sequences)),
@@ -364,14 +449,17 @@ def record_run(config: BicycleConfig, seed: int, path) -> str:
         raise InvalidInputError("--rrd records model-based bicycle runs only (method 'diva'), "
                                 f"got method {config.method!r}")
     learned = learn(config, seed)
-    utility = learned.utility.decision_function
+    chosen = learned.utility
+    if config.iterations:
+        chosen = best_iterate(iterate_bicycle_utility(config, learned, seed)).utility
+    utility = chosen.decision_function
     meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
     if config.model == "mujoco":
         env = learned.env
-        policy = GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
+        policy = GreedyPolicy(env, chosen, depth=config.depth, hold=config.hold)
         poses, states, actions = bicycle_poses(env, policy, config.steps, seed=seed)
         return str(record_bicycle(path, env, poses, states, actions, utility, meta))
-    states, actions = randlov_episode(config, learned.utility, seed)
+    states, actions = randlov_episode(config, chosen, seed)
     return str(record_states(path, states, actions, RANDLOV_DT, utility, meta))
 
 

@@ -13,16 +13,24 @@ import time
 import numpy as np
 
 from diva import tasks
-from diva.actions import action_table
+from diva.actions import action_table, state_vector
 from diva.baselines.energy_lqr import EnergyPumpLQR
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.hooks import hook
+from diva.iteration import (
+    EVENTS,
+    Iterate,
+    IterationSettings,
+    Run,
+    best_iterate,
+    rank_iteration,
+)
 from diva.lookahead import MAX_HOLD, GreedyPolicy, check_lookahead
-from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action
-from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count
+from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
+from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count, sequence_pairs
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, validate_fields
 from diva.study import config_field as _field
@@ -31,6 +39,8 @@ from diva.tasks.suite import TASKS, hanging_state
 RECIPES = ("falls", "random")
 STARTS = ("suite", "hanging")
 SUITE_METHODS = ("diva", "hand")
+MAX_ITERATIONS = 100  # rank policy iterations per run
+_HIGH_SEED = 2**31  # the iterations' starts are seeded above every evaluation seed
 
 
 @dataclasses.dataclass
@@ -70,6 +80,20 @@ class SuiteConfig:
     starts: str = _field("suite", "suite: the task's own initialize_episode; hanging: "
                                   "straight down at rest", choices=STARTS)
     seed: int = _field(0, "seed of everything", minimum=0)
+    # Rank policy iteration (method="diva"): U improved from the greedy policy's own runs.
+    iterations: int = _field(0, "rank policy iteration: at most this many improvements of "
+                                "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
+                             maximum=MAX_ITERATIONS)
+    event: str = _field("auto", "iterations: what a run's steps count to: goal (entering "
+                                "the success region), fall (leaving it), auto (fall for "
+                                "balance tasks, else goal)", choices=("auto", *EVENTS))
+    iteration_runs: int = _field(8, "iterations: greedy runs per iteration (half from the "
+                                    "suite's starts, half from near the target)",
+                                 maximum=MAX_RUNS)
+    holdout: int = _field(4, "iterations: held-out suite starts that decide when to stop",
+                          maximum=MAX_RUNS)
+    iteration_steps: int = _field(500, "iterations: step limit of each greedy run",
+                                  maximum=MAX_MSS_STATES)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -77,6 +101,8 @@ class SuiteConfig:
             raise InvalidInputError(f"unknown suite task {self.domain}/{self.task}; adapted: "
                                     f"{', '.join(f'{d}/{t}' for d, t in TASKS)}")
         validate_fields(self)
+        if self.iterations and self.method != "diva":
+            raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
         for name in ("gamma", "C"):
@@ -111,6 +137,76 @@ def suite_sequences(env, config: SuiteConfig, world: MuJoCoSimulator) -> list[np
     return sequences
 
 
+def event_kind(config: SuiteConfig) -> str:
+    """The iteration's event: `config.event`, or for "auto" the fall (leaving the
+    success region) on balance tasks and the goal (entering it) on the others."""
+    if config.event != "auto":
+        return config.event
+    return "fall" if config.task.startswith("balance") else "goal"
+
+
+def _greedy_run(env, policy, seed: int, start, steps: int, kind: str) -> Run:
+    """One greedy run from the seeded reset (then `start`, if given) until the event —
+    the success region entered ("goal") or left ("fall") — or `steps` or the suite's
+    time limit."""
+    success = hook(env.task, "success", needed_for="rank iteration")
+    _, controls = action_table(env)
+    env.task.random.seed(seed)
+    time_step = env.reset()
+    if start is not None:
+        set_start(env, start, np.random.default_rng(seed))
+    states = [state_vector(env)]
+    for _ in range(steps):
+        time_step = env.step(controls[int(policy(time_step))])
+        states.append(state_vector(env))
+        inside = success(env.physics)
+        if inside == (kind == "goal"):
+            return Run(np.array(states), True)
+        if time_step.last():
+            break
+    return Run(np.array(states), False)
+
+
+def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences, symmetry,
+                          stop: bool = True) -> list[Iterate]:
+    """Rank policy iteration (`diva.iteration`) from the plain utility `ranker`: greedy
+    runs from the suite's own seeded starts and from near the target, a fixed held-out
+    set of suite starts; seeds drawn from `config.seed` above 2**31."""
+    kind = event_kind(config)
+    rng = np.random.default_rng([config.seed, 1])
+    holdout_seed = _HIGH_SEED + int(rng.integers(2**29))
+
+    def runs(utility, count, seed, start=None):
+        policy = GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
+        return [_greedy_run(env, policy, seed + i, start, config.iteration_steps, kind)
+                for i in range(count)]
+
+    def rollouts(utility, k):
+        seed = _HIGH_SEED + 2**29 + int(np.random.default_rng([config.seed, 2, k])
+                                        .integers(2**29))
+        half = config.iteration_runs // 2
+        return (runs(utility, half, seed)
+                + runs(utility, config.iteration_runs - half, seed + half, "near_target"))
+
+    states = np.concatenate(sequences)
+    better, worse = sequence_pairs([len(q) for q in sequences], config.constraints,
+                                   config.n_pairs, rng)
+
+    def fit(b, w):
+        return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
+                           random_state=config.seed, symmetry=symmetry).fit_pairs(b, w)
+
+    # Mirroring doubles every constraint: fewer pairs, within the exact ranker's 6,000.
+    settings = IterationSettings(runs=config.iteration_runs, holdout=config.holdout,
+                                 local_pairs=1000, global_pairs=1000, mss_pairs=800)
+    return rank_iteration(
+        ranker, (states[better], states[worse]), rollouts=rollouts,
+        holdout=lambda utility: runs(utility, config.holdout, holdout_seed), fit=fit,
+        kind=kind, iterations=config.iterations,
+        transitions=sum(len(q) - 1 for q in sequences), settings=settings, rng=rng,
+        stop=stop)
+
+
 @dataclasses.dataclass
 class SuiteArtifacts:
     """What a suite run learned and did (for recordings): the environment, the fitted
@@ -121,6 +217,7 @@ class SuiteArtifacts:
     sequences: list
     episodes: list[dict]
     policy: object
+    history: list | None = None
 
 
 def summarize_suite(episodes: list[dict]) -> dict:
@@ -144,7 +241,7 @@ def suite_run(config: SuiteConfig, progress: bool = False,
     config.validate()
     env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
     t0 = time.perf_counter()
-    ranker, sequences = None, []
+    ranker, sequences, history, extra = None, [], None, {}
     if config.method == "diva":
         world = MuJoCoSimulator.from_env(env, through_task=True)
         sequences = suite_sequences(env, config, world)
@@ -152,6 +249,17 @@ def suite_run(config: SuiteConfig, progress: bool = False,
         ranker = make_ranker(config.ranker, gamma=config.gamma, C=config.C,
                              constraints=config.constraints, n_pairs=config.n_pairs,
                              random_state=config.seed, symmetry=symmetry).fit(sequences)
+        extra["transitions"] = sum(len(q) - 1 for q in sequences)
+        if config.iterations:
+            history = iterate_suite_utility(env, config, ranker, sequences, symmetry)
+            chosen = best_iterate(history)
+            ranker = chosen.utility
+            extra = {"transitions": history[-1].transitions,
+                     "iterations": [{"iteration": h.iteration,
+                                     "holdout_score": h.holdout_score,
+                                     "transitions": h.transitions, **h.stats}
+                                    for h in history],
+                     "selected_iteration": chosen.iteration}
         policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
     else:
         policy = EnergyPumpLQR(env)
@@ -171,5 +279,6 @@ def suite_run(config: SuiteConfig, progress: bool = False,
         "utility": None if ranker is None else {
             "sequences": len(sequences), "states": int(sum(len(s) for s in sequences)),
             "constraints": ranker.n_constraints_},
+        **extra,
     }
-    return result, SuiteArtifacts(env, ranker, sequences, episodes, policy)
+    return result, SuiteArtifacts(env, ranker, sequences, episodes, policy, history)
