@@ -11,6 +11,7 @@ import numpy as np
 # The paper's colour code for methods and for the hill car's actions.
 METHOD_STYLE = {"diva": ("DIVA (model-based)", "tab:red"),
                 "diva-mf": ("DIVA (model-free)", "tab:orange"),
+                "diva-iter": ("DIVA + rank policy iteration (≤ 3)", "tab:purple"),
                 "sarsa": ("SARSA(λ), tile coding, 100 episodes", "tab:blue")}
 ACTION_COLOURS = {"backward": "tab:blue", "neutral": "tab:green", "forward": "tab:red"}
 
@@ -26,7 +27,7 @@ def friction_sweep(stats: dict, path, time_limit: int = 1000,
     `significant`: ``{method: [frictions]}`` to star.
     """
     fig, ax = plt.subplots(figsize=(7.2, 4.6), dpi=120)
-    extra_colours = iter(["tab:cyan", "tab:purple", "tab:brown", "tab:olive"])
+    extra_colours = iter(["tab:cyan", "tab:brown", "tab:olive", "tab:pink"])
     significant = significant or {}
     most = max(n for series in stats.values() for n in series["runs"])
     for method, series in stats.items():

@@ -81,7 +81,7 @@ def markdown_table(stats: dict) -> str:
     frictions = sorted({f for m in methods for f in stats[m]["friction"]})
     head = "| friction | " + " | ".join(
         f"{m}: runs / failures / mean ± sd steps" for m in methods)
-    tests = [m for m in ("diva", "diva-mf") if m in stats and "sarsa" in stats]
+    tests = [m for m in ("diva", "diva-mf", "diva-iter") if m in stats and "sarsa" in stats]
     head += "".join(f" | {m} vs sarsa (Mann-Whitney U)" for m in tests) + " |\n"
     head += "|---" * (1 + len(methods) + len(tests)) + "|\n"
     lines = []
@@ -146,7 +146,7 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
         raise InvalidInputError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
     stats = sweep_statistics(rows)
     out = Path(out)
-    marks = {m: significant_frictions(stats, m) for m in ("diva", "diva-mf")}
+    marks = {m: significant_frictions(stats, m) for m in ("diva", "diva-mf", "diva-iter")}
     figure = figures.friction_sweep(stats, out / "fig2_friction.png", significant=marks)
     table = out / "fig2_friction.md"
     command = f"diva report --db {db} --out {out}" + (" --oracle" if oracle else "")
