@@ -38,6 +38,7 @@ from tqdm.auto import tqdm
 
 from diva.checks import check_choice, check_int, check_kappa, check_real
 from diva.errors import InvalidInputError
+from diva.ranking import sequence_pairs
 
 EVENTS = ("goal", "fall")
 
@@ -261,6 +262,26 @@ def stopped(history: Sequence[Iterate]) -> list[Iterate]:
         if _no_gain(history[: k + 1]):
             return list(history[: k + 1])
     return list(history)
+
+
+def mss_pairs(sequences, constraints: str, n_pairs: int, rng: np.random.Generator,
+              features=None) -> tuple[np.ndarray, np.ndarray]:
+    """The ``(better, worse)`` states of the MSS constraints (`diva.ranking.sequence_pairs`
+    on `sequences`, earlier better), on the components `features` selects."""
+    states = np.concatenate(sequences)
+    if features is not None:
+        states = states[:, np.asarray(features)]
+    better, worse = sequence_pairs([len(q) for q in sequences], constraints, n_pairs, rng)
+    return states[better], states[worse]
+
+
+def iteration_record(history: Sequence[Iterate]) -> dict:
+    """The JSON-ready record of a loop: each iterate's held-out score, transitions and
+    pair counts, the selected iteration, and the transitions the loop ran."""
+    return {"iterations": [{"iteration": h.iteration, "holdout_score": h.holdout_score,
+                            "transitions": h.transitions, **h.stats} for h in history],
+            "selected_iteration": best_iterate(history).iteration,
+            "transitions": history[-1].transitions}
 
 
 def best_iterate(history: Sequence[Iterate]) -> Iterate:

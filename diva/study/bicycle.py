@@ -27,7 +27,15 @@ from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.features import FeatureUtility, feature_indices, select_symmetry
-from diva.iteration import Iterate, IterationSettings, Run, best_iterate, rank_iteration
+from diva.iteration import (
+    Iterate,
+    IterationSettings,
+    Run,
+    best_iterate,
+    iteration_record,
+    mss_pairs,
+    rank_iteration,
+)
 from diva.lookahead import MAX_HOLD, GreedyPolicy, LookAhead, check_lookahead
 from diva.mss import (
     MAX_MSS_STATES,
@@ -37,7 +45,7 @@ from diva.mss import (
     simulate_sequences,
 )
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
-from diva.ranking import check_constraint_count, constraint_count, sequence_pairs
+from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import MAX_RUNS, METHODS, parallel, validate_fields
 from diva.study import config_field as _field
@@ -381,15 +389,13 @@ def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
 
     holdout_base = int(rng.integers(2**29))
     sequences = learned.sequences
-    stacked = np.concatenate(sequences)[:, indices]
-    better, worse = sequence_pairs([len(q) for q in sequences], config.constraints,
-                                   config.n_pairs, rng)
 
     def fit(b, w):
         return FeatureUtility(bicycle_ranker(config, seed).fit_pairs(b, w), indices)
 
     return rank_iteration(
-        learned.utility, (stacked[better], stacked[worse]),
+        learned.utility,
+        mss_pairs(sequences, config.constraints, config.n_pairs, rng, features=indices),
         rollouts=lambda utility, k: runs(
             utility, config.iteration_runs,
             2**29 + int(np.random.default_rng([seed, 2, k]).integers(2**29))),
@@ -413,11 +419,7 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
     if config.iterations:
         history = iterate_bicycle_utility(config, learned, seed)
         utility = best_iterate(history).utility
-        extra = {"iterations": [{"iteration": h.iteration, "holdout_score": h.holdout_score,
-                                 "transitions": h.transitions, **h.stats}
-                                for h in history],
-                 "selected_iteration": best_iterate(history).iteration,
-                 "transitions": history[-1].transitions}
+        extra = iteration_record(history)
     t1 = time.perf_counter()
     if config.model == "mujoco":
         policy = (GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)

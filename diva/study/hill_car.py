@@ -17,7 +17,15 @@ from diva.checks import check_kappa, check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
 from diva.fast_ranking import RANKERS, make_ranker
-from diva.iteration import Iterate, IterationSettings, Run, best_iterate, rank_iteration
+from diva.iteration import (
+    Iterate,
+    IterationSettings,
+    Run,
+    best_iterate,
+    iteration_record,
+    mss_pairs,
+    rank_iteration,
+)
 from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences
 from diva.qutility import QPolicy, Qutility, sample_transitions
@@ -26,7 +34,6 @@ from diva.ranking import (
     RankSVM,
     check_constraint_count,
     constraint_count,
-    sequence_pairs,
 )
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, METHODS, validate_fields
@@ -119,16 +126,13 @@ def iterate_hill_car_utility(env, config: HillCarConfig, ranker, sequences,
         return (runs(utility, valley, seed)
                 + runs(utility, config.iteration_runs - valley, seed + valley, "random"))
 
-    states = np.concatenate(sequences)
-    better, worse = sequence_pairs([len(s) for s in sequences], config.constraints,
-                                   config.n_pairs, rng)
-
     def fit(b, w):
         return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
                            random_state=config.seed).fit_pairs(b, w)
 
     return rank_iteration(
-        ranker, (states[better], states[worse]), rollouts=rollouts,
+        ranker, mss_pairs(sequences, config.constraints, config.n_pairs, rng),
+        rollouts=rollouts,
         holdout=lambda utility: runs(utility, config.holdout, holdout_seed), fit=fit,
         kind="goal", iterations=config.iterations,
         transitions=sum(len(s) - 1 for s in sequences),
@@ -192,13 +196,9 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
     used = config.mss_length - 1  # control steps run to learn (the MSS)
     if config.iterations:
         history = iterate_hill_car_utility(env, config, ranker, sequences, progress)
-        chosen = best_iterate(history)
-        ranker = chosen.utility
-        used = history[-1].transitions  # the loop stopped: every run counted
-        extra = {"iterations": [{"iteration": h.iteration, "holdout_score": h.holdout_score,
-                                 "transitions": h.transitions, **h.stats}
-                                for h in history],
-                 "selected_iteration": chosen.iteration}
+        ranker = best_iterate(history).utility
+        extra = iteration_record(history)  # its transitions: the loop stopped, every run counted
+        used = extra.pop("transitions")
     if config.method == "diva":
         policy = GreedyPolicy(env, ranker, depth=config.depth)
     else:

@@ -26,11 +26,13 @@ from diva.iteration import (
     IterationSettings,
     Run,
     best_iterate,
+    iteration_record,
+    mss_pairs,
     rank_iteration,
 )
 from diva.lookahead import MAX_HOLD, GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
-from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count, sequence_pairs
+from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, validate_fields
 from diva.study import config_field as _field
@@ -188,10 +190,6 @@ def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences, symmetry,
         return (runs(utility, half, seed)
                 + runs(utility, config.iteration_runs - half, seed + half, "near_target"))
 
-    states = np.concatenate(sequences)
-    better, worse = sequence_pairs([len(q) for q in sequences], config.constraints,
-                                   config.n_pairs, rng)
-
     def fit(b, w):
         return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
                            random_state=config.seed, symmetry=symmetry).fit_pairs(b, w)
@@ -200,7 +198,8 @@ def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences, symmetry,
     settings = IterationSettings(runs=config.iteration_runs, holdout=config.holdout,
                                  local_pairs=1000, global_pairs=1000, mss_pairs=800)
     return rank_iteration(
-        ranker, (states[better], states[worse]), rollouts=rollouts,
+        ranker, mss_pairs(sequences, config.constraints, config.n_pairs, rng),
+        rollouts=rollouts,
         holdout=lambda utility: runs(utility, config.holdout, holdout_seed), fit=fit,
         kind=kind, iterations=config.iterations,
         transitions=sum(len(q) - 1 for q in sequences), settings=settings, rng=rng,
@@ -252,14 +251,8 @@ def suite_run(config: SuiteConfig, progress: bool = False,
         extra["transitions"] = sum(len(q) - 1 for q in sequences)
         if config.iterations:
             history = iterate_suite_utility(env, config, ranker, sequences, symmetry)
-            chosen = best_iterate(history)
-            ranker = chosen.utility
-            extra = {"transitions": history[-1].transitions,
-                     "iterations": [{"iteration": h.iteration,
-                                     "holdout_score": h.holdout_score,
-                                     "transitions": h.transitions, **h.stats}
-                                    for h in history],
-                     "selected_iteration": chosen.iteration}
+            ranker = best_iterate(history).utility
+            extra = iteration_record(history)
         policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
     else:
         policy = EnergyPumpLQR(env)
