@@ -41,6 +41,9 @@ from diva.errors import InvalidInputError
 from diva.ranking import sequence_pairs
 
 EVENTS = ("goal", "fall")
+MAX_ITERATIONS = 100  # rank policy iterations per run
+MAX_ITERATION_RUNS = 1000  # greedy (and held-out) runs per iteration
+MAX_POOL_STATES = 20_000  # states ranked per iteration (their close pairs: ~10^6 at most)
 
 
 @dataclasses.dataclass
@@ -85,10 +88,12 @@ def improvement_pairs(runs: Sequence[Run], kind: str, rng: np.random.Generator, 
                       features=None) -> tuple[np.ndarray, np.ndarray, dict]:
     """Constraints ``(better, worse)`` (state arrays ``(p, d)``) read from `runs`.
 
-    Up to `local_pairs` pairs drawn uniformly among the ordered pairs of states within
-    ``kappa`` of the diameter of the runs' states (min-max scaled, the ranker's scaling),
-    and up to `global_pairs` drawn uniformly among all ordered pairs; a pair is ordered
-    when one state's merit is certainly more than `margin` steps above the other's.
+    Up to `local_pairs` pairs drawn uniformly (without repetition) among the ordered pairs
+    of states within ``kappa`` of the diameter of the runs' states (min-max scaled, the
+    ranker's scaling), and up to `global_pairs` drawn uniformly (with repetition) among all
+    ordered pairs; a pair is ordered when one state's merit is certainly more than
+    `margin` steps above the other's. At most `MAX_POOL_STATES` states take part (a
+    uniform subsample beyond that, so that the close pairs stay within memory).
     `features` (indices) selects the state components the pairs are taken on and
     returned in. Also returns counts: states, candidate and drawn pairs.
     """
@@ -105,6 +110,9 @@ def improvement_pairs(runs: Sequence[Run], kind: str, rng: np.random.Generator, 
         states = states[:, np.asarray(features)]
     low = np.concatenate([p[1] for p in parts])
     high = np.concatenate([p[2] for p in parts])
+    if len(states) > MAX_POOL_STATES:
+        keep = np.sort(rng.choice(len(states), MAX_POOL_STATES, replace=False))
+        states, low, high = states[keep], low[keep], high[keep]
 
     def ordered(i, j):
         """Orients candidate pairs (better first) and drops the unordered ones."""

@@ -20,6 +20,9 @@ from diva.errors import InvalidInputError
 METHODS = ("diva", "diva-mf")  # model-based look-ahead, model-free Qutility
 MAX_RUNS = 100_000  # independent runs per command (each one row or one result)
 MAX_JOBS = 1_000_000  # jobs of one sweep (their configurations are hashed up front)
+# Rank iteration's own starts are seeded from here up (below 2**32, numpy's RandomState
+# bound), apart from every evaluation seed a command accepts.
+ITERATION_SEED = 2**31
 
 
 def parallel(calls, n_jobs: int = -1, ordered: bool = True):

@@ -28,6 +28,8 @@ from diva.evaluation import evaluate
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.features import FeatureUtility, feature_indices, select_symmetry
 from diva.iteration import (
+    MAX_ITERATION_RUNS,
+    MAX_ITERATIONS,
     Iterate,
     IterationSettings,
     Run,
@@ -47,7 +49,7 @@ from diva.mss import (
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
-from diva.study import MAX_RUNS, METHODS, parallel, validate_fields
+from diva.study import ITERATION_SEED, MAX_RUNS, METHODS, parallel, validate_fields
 from diva.study import config_field as _field
 from diva.tasks.bicycle import (
     CONTROL_SYMMETRY,
@@ -65,8 +67,6 @@ MODELS = ("mujoco", "randlov")
 
 
 MAX_STEPS = 10_000_000  # control steps per episode (28 simulated hours)
-MAX_ITERATIONS = 100  # rank policy iterations per run
-_HIGH_SEED = 2**31  # the iterations' episodes are seeded above every balance episode
 
 
 @dataclasses.dataclass
@@ -126,9 +126,10 @@ class BicycleConfig:
                                 "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
                              maximum=MAX_ITERATIONS)
     iteration_runs: int = _field(8, "iterations: greedy runs per iteration from random "
-                                    "leans (tilt up to 7 degrees)", maximum=MAX_RUNS)
+                                    "leans (tilt up to 7 degrees)",
+                                 maximum=MAX_ITERATION_RUNS)
     holdout: int = _field(4, "iterations: held-out starts that decide when to stop",
-                          maximum=MAX_RUNS)
+                          maximum=MAX_ITERATION_RUNS)
     iteration_steps: int = _field(1000, "iterations: step limit of each greedy run "
                                         "(a run that lasts is cut: its merit is a bound)",
                                   maximum=MAX_STEPS)
@@ -373,7 +374,7 @@ def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
     def runs(utility, count, base):
         out = []
         for i in range(count):
-            episode_seed = _HIGH_SEED + base + i
+            episode_seed = ITERATION_SEED + base + i
             start = np.random.default_rng(episode_seed).uniform(-_LEAN, _LEAN)
             if config.model == "mujoco":
                 policy = GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)

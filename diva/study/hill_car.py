@@ -18,6 +18,8 @@ from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.iteration import (
+    MAX_ITERATION_RUNS,
+    MAX_ITERATIONS,
     Iterate,
     IterationSettings,
     Run,
@@ -36,11 +38,8 @@ from diva.ranking import (
     constraint_count,
 )
 from diva.simulator import MuJoCoSimulator
-from diva.study import MAX_RUNS, METHODS, validate_fields
+from diva.study import ITERATION_SEED, MAX_RUNS, METHODS, validate_fields
 from diva.study import config_field as _field
-
-MAX_ITERATIONS = 100  # rank policy iterations per run
-_HIGH_SEED = 2**31  # the iterations' starts are seeded above every evaluation seed
 
 
 @dataclasses.dataclass
@@ -81,9 +80,9 @@ class HillCarConfig:
                              maximum=MAX_ITERATIONS)
     iteration_runs: int = _field(8, "iterations: greedy runs per iteration (half from "
                                     "valley starts, half from random states)",
-                                 maximum=MAX_RUNS)
+                                 maximum=MAX_ITERATION_RUNS)
     holdout: int = _field(4, "iterations: held-out starts that decide when to stop",
-                          maximum=MAX_RUNS)
+                          maximum=MAX_ITERATION_RUNS)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -112,7 +111,7 @@ def iterate_hill_car_utility(env, config: HillCarConfig, ranker, sequences,
     starts, the goal as the event. Every start is seeded from `config.seed` above 2**31,
     apart from the evaluation's seeds."""
     rng = np.random.default_rng([config.seed, 1])
-    holdout_seed = _HIGH_SEED + int(rng.integers(2**30))
+    holdout_seed = ITERATION_SEED + int(rng.integers(2**30))
 
     def runs(utility, episodes, seed, starts=None):
         done = evaluate(env, GreedyPolicy(env, utility, depth=config.depth),
@@ -121,7 +120,7 @@ def iterate_hill_car_utility(env, config: HillCarConfig, ranker, sequences,
                 else Run(e["states"], False) for e in done]
 
     def rollouts(utility, k):
-        seed = _HIGH_SEED + int(np.random.default_rng([config.seed, 2, k]).integers(2**30))
+        seed = ITERATION_SEED + int(np.random.default_rng([config.seed, 2, k]).integers(2**30))
         valley = config.iteration_runs // 2
         return (runs(utility, valley, seed)
                 + runs(utility, config.iteration_runs - valley, seed + valley, "random"))

@@ -22,6 +22,8 @@ from diva.fast_ranking import RANKERS, make_ranker
 from diva.hooks import hook
 from diva.iteration import (
     EVENTS,
+    MAX_ITERATION_RUNS,
+    MAX_ITERATIONS,
     Iterate,
     IterationSettings,
     Run,
@@ -34,15 +36,13 @@ from diva.lookahead import MAX_HOLD, GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
 from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
-from diva.study import MAX_RUNS, validate_fields
+from diva.study import ITERATION_SEED, MAX_RUNS, validate_fields
 from diva.study import config_field as _field
 from diva.tasks.suite import TASKS, hanging_state
 
 RECIPES = ("falls", "random")
 STARTS = ("suite", "hanging")
 SUITE_METHODS = ("diva", "hand")
-MAX_ITERATIONS = 100  # rank policy iterations per run
-_HIGH_SEED = 2**31  # the iterations' starts are seeded above every evaluation seed
 
 
 @dataclasses.dataclass
@@ -91,9 +91,9 @@ class SuiteConfig:
                                 "balance tasks, else goal)", choices=("auto", *EVENTS))
     iteration_runs: int = _field(8, "iterations: greedy runs per iteration (half from the "
                                     "suite's starts, half from near the target)",
-                                 maximum=MAX_RUNS)
+                                 maximum=MAX_ITERATION_RUNS)
     holdout: int = _field(4, "iterations: held-out suite starts that decide when to stop",
-                          maximum=MAX_RUNS)
+                          maximum=MAX_ITERATION_RUNS)
     iteration_steps: int = _field(500, "iterations: step limit of each greedy run",
                                   maximum=MAX_MSS_STATES)
 
@@ -176,7 +176,7 @@ def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences, symmetry,
     set of suite starts; seeds drawn from `config.seed` above 2**31."""
     kind = event_kind(config)
     rng = np.random.default_rng([config.seed, 1])
-    holdout_seed = _HIGH_SEED + int(rng.integers(2**29))
+    holdout_seed = ITERATION_SEED + int(rng.integers(2**29))
 
     def runs(utility, count, seed, start=None):
         policy = GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
@@ -184,7 +184,7 @@ def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences, symmetry,
                 for i in range(count)]
 
     def rollouts(utility, k):
-        seed = _HIGH_SEED + 2**29 + int(np.random.default_rng([config.seed, 2, k])
+        seed = ITERATION_SEED + 2**29 + int(np.random.default_rng([config.seed, 2, k])
                                         .integers(2**29))
         half = config.iteration_runs // 2
         return (runs(utility, half, seed)
