@@ -138,3 +138,12 @@ def test_bicycle_iteration_counts_its_runs():
     assert mss < iterations[0]["transitions"] <= mss + 50
     assert result["transitions"] == iterations[-1]["transitions"]
     assert result["transitions"] <= mss + 4 * 50
+
+
+def test_at_most_max_pool_states_are_ranked(monkeypatch):
+    import diva.iteration as iteration
+
+    monkeypatch.setattr(iteration, "MAX_POOL_STATES", 50)
+    better, _, stats = _pairs([_line_run(200), _line_run(200, offset=0.5)], "goal",
+                              kappa=0.2)
+    assert stats["states"] == 50 and len(better) > 0
