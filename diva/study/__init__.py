@@ -49,6 +49,22 @@ def config_field(default, help: str, **metadata):
     return dataclasses.field(default=default, metadata={"help": help, **metadata})
 
 
+def iterations_field():
+    """The ``iterations`` field of a study config: rank policy iteration (`diva.iteration`),
+    0 for plain DIVA; `check_iterations` ties it to the look-ahead method."""
+    from diva.iteration import MAX_ITERATIONS
+
+    return config_field(0, "rank policy iteration: at most this many improvements of U from "
+                           "the greedy policy's runs (0: plain DIVA)", minimum=0,
+                        maximum=MAX_ITERATIONS)
+
+
+def check_iterations(config) -> None:
+    """Raises `InvalidInputError` if `config` iterates with a method other than 'diva'."""
+    if config.iterations and config.method != "diva":
+        raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
+
+
 def validate_fields(config) -> None:
     """Checks every field of a study config by its declared kind: its own ``check``,
     choices, booleans, integers (>= their ``minimum``, default 1). Raises

@@ -29,7 +29,6 @@ from diva.fast_ranking import RANKERS, make_ranker
 from diva.features import FeatureUtility, feature_indices, select_symmetry
 from diva.iteration import (
     MAX_ITERATION_RUNS,
-    MAX_ITERATIONS,
     Iterate,
     IterationSettings,
     Run,
@@ -49,7 +48,15 @@ from diva.mss import (
 from diva.qutility import QPolicy, Qutility, trajectory_transitions
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
-from diva.study import ITERATION_SEED, MAX_RUNS, METHODS, parallel, validate_fields
+from diva.study import (
+    ITERATION_SEED,
+    MAX_RUNS,
+    METHODS,
+    check_iterations,
+    iterations_field,
+    parallel,
+    validate_fields,
+)
 from diva.study import config_field as _field
 from diva.tasks.bicycle import (
     CONTROL_SYMMETRY,
@@ -122,9 +129,7 @@ class BicycleConfig:
     q_ranker: str = _field("exact", "diva-mf: the Qutility's ranker (fast: for many pairs)",
                            choices=RANKERS)
     # Rank policy iteration (method="diva"): U improved from the greedy policy's own falls.
-    iterations: int = _field(0, "rank policy iteration: at most this many improvements of "
-                                "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
-                             maximum=MAX_ITERATIONS)
+    iterations: int = iterations_field()
     iteration_runs: int = _field(8, "iterations: greedy runs per iteration from random "
                                     "leans (tilt up to 7 degrees)",
                                  maximum=MAX_ITERATION_RUNS)
@@ -155,8 +160,7 @@ class BicycleConfig:
                 check_constraint_count(count * (2 if mirror else 1), ranker)
             except InvalidInputError as error:
                 raise InvalidInputError(f"--{flag}: {error}") from None
-        if self.iterations and self.method != "diva":
-            raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
+        check_iterations(self)
         limit = math.degrees(FALL_TILT)
         check_real("initial_tilt (degrees)", self.initial_tilt, -limit, limit, low_open=True,
                    high_open=True)

@@ -14,12 +14,10 @@ import numpy as np
 
 from diva import tasks
 from diva.checks import check_kappa, check_real
-from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
 from diva.fast_ranking import RANKERS, make_ranker
 from diva.iteration import (
     MAX_ITERATION_RUNS,
-    MAX_ITERATIONS,
     Iterate,
     IterationSettings,
     Run,
@@ -38,7 +36,14 @@ from diva.ranking import (
     constraint_count,
 )
 from diva.simulator import MuJoCoSimulator
-from diva.study import ITERATION_SEED, MAX_RUNS, METHODS, validate_fields
+from diva.study import (
+    ITERATION_SEED,
+    MAX_RUNS,
+    METHODS,
+    check_iterations,
+    iterations_field,
+    validate_fields,
+)
 from diva.study import config_field as _field
 
 
@@ -75,9 +80,7 @@ class HillCarConfig:
     q_gamma: float = _field(5.0, "diva-mf: kernel width of the Qutility")
     q_C: float = _field(10.0, "diva-mf: cost of a violated Qutility constraint")
     # Rank policy iteration (method="diva"): U improved from the greedy policy's own runs.
-    iterations: int = _field(0, "rank policy iteration: at most this many improvements of "
-                                "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
-                             maximum=MAX_ITERATIONS)
+    iterations: int = iterations_field()
     iteration_runs: int = _field(8, "iterations: greedy runs per iteration (half from "
                                     "valley starts, half from random states)",
                                  maximum=MAX_ITERATION_RUNS)
@@ -94,8 +97,7 @@ class HillCarConfig:
         check_lookahead(3, self.depth, 1)
         check_constraint_count(constraint_count([self.mss_length], self.constraints,
                                                 self.n_pairs), self.ranker)
-        if self.iterations and self.method != "diva":
-            raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
+        check_iterations(self)
 
 
 def make_hill_car(config: HillCarConfig):

@@ -23,7 +23,6 @@ from diva.hooks import hook
 from diva.iteration import (
     EVENTS,
     MAX_ITERATION_RUNS,
-    MAX_ITERATIONS,
     Iterate,
     IterationSettings,
     Run,
@@ -36,7 +35,13 @@ from diva.lookahead import MAX_HOLD, GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
 from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
-from diva.study import ITERATION_SEED, MAX_RUNS, validate_fields
+from diva.study import (
+    ITERATION_SEED,
+    MAX_RUNS,
+    check_iterations,
+    iterations_field,
+    validate_fields,
+)
 from diva.study import config_field as _field
 from diva.tasks.suite import TASKS, hanging_state
 
@@ -83,9 +88,7 @@ class SuiteConfig:
                                   "straight down at rest", choices=STARTS)
     seed: int = _field(0, "seed of everything", minimum=0)
     # Rank policy iteration (method="diva"): U improved from the greedy policy's own runs.
-    iterations: int = _field(0, "rank policy iteration: at most this many improvements of "
-                                "U from the greedy policy's runs (0: plain DIVA)", minimum=0,
-                             maximum=MAX_ITERATIONS)
+    iterations: int = iterations_field()
     event: str = _field("auto", "iterations: what a run's steps count to: goal (entering "
                                 "the success region), fall (leaving it), auto (fall for "
                                 "balance tasks, else goal)", choices=("auto", *EVENTS))
@@ -103,8 +106,7 @@ class SuiteConfig:
             raise InvalidInputError(f"unknown suite task {self.domain}/{self.task}; adapted: "
                                     f"{', '.join(f'{d}/{t}' for d, t in TASKS)}")
         validate_fields(self)
-        if self.iterations and self.method != "diva":
-            raise InvalidInputError("iterations > 0 needs method 'diva' (the look-ahead)")
+        check_iterations(self)
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
         for name in ("gamma", "C"):
