@@ -29,12 +29,7 @@ from diva.iteration import (
 from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences
 from diva.qutility import QPolicy, Qutility, sample_transitions
-from diva.ranking import (
-    CONSTRAINTS,
-    RankSVM,
-    check_constraint_count,
-    constraint_count,
-)
+from diva.ranking import CONSTRAINTS, RankSVM, check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
 from diva.study import (
     ITERATION_SEED,
