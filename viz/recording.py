@@ -96,12 +96,17 @@ def _series(recording, entity: str, values, dt: float, name: str | None = None,
 def _field(recording, values: np.ndarray, dims: tuple[str, str], entity="phase/utility"):
     """U on the grid: a viridis depth image (U - min, with its range) for the phase view,
     and the unshifted values as a tensor."""
-    lo, hi = float(np.min(values)), float(np.max(values))
-    recording.log(entity, rr.DepthImage((values - lo).astype(np.float32), meter=1.0,
-                                        colormap="viridis", depth_range=(0.0, hi - lo)),
-                  static=True)
+    recording.log(entity, _depth(values), static=True)
     recording.log("utility", rr.Tensor(values.astype(np.float32), dim_names=dims,
-                                       value_range=(lo, hi)), static=True)
+                                       value_range=(float(np.min(values)),
+                                                    float(np.max(values)))), static=True)
+
+
+def _depth(values: np.ndarray) -> rr.DepthImage:
+    """A field as a viridis depth image, shifted to start at 0, with its range."""
+    lo, hi = float(np.min(values)), float(np.max(values))
+    return rr.DepthImage((values - lo).astype(np.float32), meter=1.0, colormap="viridis",
+                         depth_range=(0.0, hi - lo))
 
 
 def _annotate_actions(recording, names, root: str = "phase") -> None:
@@ -199,17 +204,17 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
         recording.log("phase/mss", rr.Points2D(grid.pixels(sequence), radii=0.4,
                                                colors=(255, 255, 255)), static=True)
         recording.log("mss", rr.Points2D(sequence, radii=0.004), static=True)
-    recording.log("phase/decisions", rr.SegmentationImage(decision_map(env, ranker, grid),
-                                                          opacity=0.6), static=True)
+    decisions = decision_map(env, ranker, grid)
+    recording.log("phase/decisions", rr.SegmentationImage(decisions, opacity=0.6),
+                  static=True)
     for it in history or ():
-        # Each iterate's utility and greedy decisions, beside the selected one's (phase/).
+        # Each iterate's utility and greedy decisions, beside the selected one's (phase/,
+        # whose map is not computed again).
         values = it.utility.decision_function(grid.states).reshape(grid.rows, grid.cols)
-        lo, hi = float(values.min()), float(values.max())
-        recording.log(f"iterations/{it.iteration}/utility", rr.DepthImage(
-            (values - lo).astype(np.float32), meter=1.0, colormap="viridis",
-            depth_range=(0.0, hi - lo)), static=True)
+        recording.log(f"iterations/{it.iteration}/utility", _depth(values), static=True)
         recording.log(f"iterations/{it.iteration}/decisions", rr.SegmentationImage(
-            decision_map(env, it.utility, grid), opacity=0.6), static=True)
+            decisions if it.utility is ranker else decision_map(env, it.utility, grid),
+            opacity=0.6), static=True)
     if history:
         _annotate_actions(recording, names, "iterations")
     policy = artifacts.policy

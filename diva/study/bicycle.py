@@ -377,11 +377,12 @@ def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
 
     def runs(utility, count, base):
         out = []
+        policy = (GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
+                  if config.model == "mujoco" else None)
         for i in range(count):
             episode_seed = ITERATION_SEED + base + i
             start = np.random.default_rng(episode_seed).uniform(-_LEAN, _LEAN)
             if config.model == "mujoco":
-                policy = GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
                 (done,) = evaluate(env, policy, episodes=1, seed=episode_seed, record=True,
                                    starts=[start])
                 states = done["states"]
