@@ -30,6 +30,11 @@ class TaskHooks(Protocol):
     def state_vector(self, physics) -> np.ndarray:
         """The state vector, from qpos/qvel/act only (valid right after a raw mj_step)."""
 
+    def state_vectors(self, physics, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """The state vectors ``(n, d)`` of `n` states given by their rows of qpos and qvel,
+        each bit-identical to `state_vector` there (lets the look-ahead read its leaves
+        without loading each into the physics)."""
+
     def set_state(self, physics, state) -> None:
         """Puts the physics in state vector `state`."""
 
@@ -43,8 +48,8 @@ class TaskHooks(Protocol):
         """Whether the episode met the task's goal."""
 
 
-HOOKS = ("actions", "target_state", "state_names", "symmetry", "state_vector", "set_state",
-         "random_state", "state_bounds", "success")
+HOOKS = ("actions", "target_state", "state_names", "symmetry", "state_vector",
+         "state_vectors", "set_state", "random_state", "state_bounds", "success")
 
 
 _ADAPTER_FACTORIES: dict[type, Callable] = {}

@@ -49,21 +49,29 @@ class LookAhead:
     The tree is walked depth first: the state after each prefix is saved once into a
     preallocated buffer and reused by all its children (``n + n^2 + ...`` action
     applications, not ``depth * n^depth``); the leaves are scored by one batched utility
-    call; the root state is restored bit-exactly at the end.
+    call; the root state is restored bit-exactly at the end. At depth 1 a simulator with
+    `held_leaves` (`MuJoCoSimulator` planning with the nominal controls) runs all leaves
+    in one `mujoco.rollout` call instead, with bit-identical leaves.
 
     Args:
       simulator: a `Simulator` (e.g. `MuJoCoSimulator`).
       utility: batch utility ``(n, d) -> (n,)`` or a fitted ranker.
       depth: number of look-ahead actions (>= 1).
       hold: control steps each look-ahead action is held (>= 1).
+      batched: use the simulator's batched leaves where it has them (False: always the
+        Python walk, the reference the fast path is tested against).
     """
 
-    def __init__(self, simulator: Simulator, utility, depth: int = 1, hold: int = 1):
+    def __init__(self, simulator: Simulator, utility, depth: int = 1, hold: int = 1,
+                 batched: bool = True):
         depth, hold = check_lookahead(simulator.n_actions, depth, hold)
         self.simulator = simulator
         self.utility = as_utility(utility)
         self.depth = int(depth)
         self.hold = int(hold)
+        # Deeper trees share prefixes that a rollout per leaf would recompute.
+        self.batched = bool(batched and self.depth == 1
+                            and getattr(simulator, "batched", False))
         n = simulator.n_actions
         self._buffers = [simulator.new_buffer() for _ in range(self.depth)]
         self._n_leaves = n**self.depth
@@ -79,6 +87,8 @@ class LookAhead:
     def leaf_states(self) -> np.ndarray:
         """State vectors ``(n_actions**depth, d)`` after every action sequence, in
         lexicographic order of the actions (a buffer that the next call overwrites)."""
+        if self.batched:
+            return self.simulator.held_leaves(self.hold)
         sim, buffers, depth, hold = self.simulator, self._buffers, self.depth, self.hold
         sim.save(buffers[0])
         leaves = self._leaves
@@ -122,13 +132,15 @@ class GreedyPolicy:
       depth: look-ahead depth (1 = the paper's hill car, 2 = its bicycle).
       hold: control steps each look-ahead action is held.
       simulator: optional transition model to plan with instead of ``env``'s physics.
+      batched: let the look-ahead batch its leaves (`LookAhead`).
     """
 
     def __init__(self, env, utility, depth: int = 1, hold: int = 1,
-                 simulator: Simulator | None = None):
+                 simulator: Simulator | None = None, batched: bool = True):
         self.env = env
         self.simulator = simulator if simulator is not None else MuJoCoSimulator.from_env(env)
-        self.lookahead = LookAhead(self.simulator, utility, depth=depth, hold=hold)
+        self.lookahead = LookAhead(self.simulator, utility, depth=depth, hold=hold,
+                                   batched=batched)
 
     def __call__(self, time_step=None) -> int:
         del time_step  # the state is read from the simulator, which holds the full state

@@ -225,9 +225,7 @@ class RankSVM(BaseEstimator):
         used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)
         z = z[used]
         b, w = inverse[:p], inverse[p:]
-        k = self._kernel(z, z)
-        pair = k[np.ix_(b, b)] - k[np.ix_(b, w)] - k[np.ix_(w, b)] + k[np.ix_(w, w)]
-        gram = np.block([[pair, -pair], [-pair, pair]])
+        gram = self._pair_gram(self._kernel(z, z), b, w)
         labels = np.concatenate([np.ones(p), -np.ones(p)])
         svc = SVC(kernel="precomputed", C=self.C / 2.0, tol=1e-4, cache_size=500)
         svc.fit(gram, labels)
@@ -250,6 +248,25 @@ class RankSVM(BaseEstimator):
         self.support_vectors_ = z[keep]
         self.dual_coef_ = weights[keep]
         self._prepare()
+
+    @staticmethod
+    def _pair_gram(k: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """The mirrored problem's gram ``[[P, -P], [-P, P]]`` of the pair kernel
+        ``P = k[b,b] - k[b,w] - k[w,b] + k[w,w]``, built in place (the same bits as with
+        temporaries; at rank iteration's sizes each temporary cost as much as the
+        arithmetic). `k` is left as it was."""
+        p = len(b)
+        pair = k[np.ix_(b, b)]
+        pair -= k[np.ix_(b, w)]
+        pair -= k[np.ix_(w, b)]
+        pair += k[np.ix_(w, w)]
+        del k
+        gram = np.empty((2 * p, 2 * p))
+        gram[:p, :p] = pair
+        np.negative(pair, out=gram[:p, p:])
+        gram[p:, :p] = gram[:p, p:]
+        gram[p:, p:] = pair
+        return gram
 
     @staticmethod
     def _symmetrize(weights: np.ndarray, used: np.ndarray, n: int) -> np.ndarray:
@@ -299,9 +316,17 @@ class RankSVM(BaseEstimator):
         return self._scaled(np.asarray(states, dtype=float))
 
     def _kernel(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        sq = (x * x).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (x @ z.T)
+        # In place: the matrix is (states x states), tens of millions of entries in rank
+        # iteration; each temporary cost as much as the arithmetic (same bits as
+        # exp(-gamma * (|x|^2 + |z|^2 - 2 x.z)) computed with temporaries).
+        sq = np.add((x * x).sum(axis=1)[:, None], (z * z).sum(axis=1)[None, :])
+        cross = x @ z.T
+        cross *= 2.0
+        sq -= cross
+        del cross
         np.maximum(sq, 0.0, out=sq)
-        return np.exp(-self.gamma_ * sq)
+        sq *= -self.gamma_
+        return np.exp(sq, out=sq)
 
     def _prepare(self) -> None:
         """Derived arrays of the fitted utility for fast scoring."""

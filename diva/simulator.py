@@ -13,6 +13,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 from dm_control.rl import control
+from mujoco import rollout
 
 from diva.actions import action_table, observation_vector
 from diva.errors import InvalidInputError
@@ -21,6 +22,12 @@ from diva.hooks import hook
 # Everything mj_step reads (qpos, qvel, act, warm-start, ctrl, applied forces, mocap,
 # eq_active, time, ...). mjSTATE_FULLPHYSICS would miss ctrl and the warm-start.
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+# What `mujoco.rollout` starts each leaf from, and what it holds fixed per step: the
+# controls and the applied forces (mjSTATE_INTEGRATION = these + the warm-start, passed
+# separately).
+_ROLLOUT_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_ROLLOUT_CONTROL = (mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+                    | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
 # On these MuJoCo resets the data to the model's defaults and carries on; we raise instead.
 _INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                 mujoco.mjtWarning.mjWARN_BADQACC)
@@ -101,11 +108,19 @@ class MuJoCoSimulator:
         self._data = physics.data.ptr
         self._state_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
         self._state_fn = None if task is None else hook(task, "state_vector")
+        self._states_fn = None if task is None else hook(task, "state_vectors")
         # dm_control's legacy step finishes a step begun by the previous one, so it needs the
         # derived quantities of the current state; recompute them after a restore.
         self._forward_on_restore = bool(getattr(physics, "legacy_step", True))
         self._dt = float(physics.model.opt.timestep)
         self._warnings = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
+        self._rollout = None  # built by the first `held_leaves`
+
+    @property
+    def batched(self) -> bool:
+        """Whether `held_leaves` can run (actions set the controls directly, and the state
+        vector reads qpos/qvel/act only, so a leaf's state needs no forward pass)."""
+        return not self.through_task and (self.task is None or self._state_fn is not None)
 
     @classmethod
     def from_env(cls, env, through_task: bool = False) -> "MuJoCoSimulator":
@@ -141,6 +156,62 @@ class MuJoCoSimulator:
         else:
             self._data.ctrl[:] = self.controls[action]
             self._advance(self.n_sub_steps * repeat)
+
+    def held_leaves(self, hold: int) -> np.ndarray:
+        """State vectors ``(n_actions, d)`` after each action held `hold` control steps from
+        the current state, which is left as it was: every leaf in one `mujoco.rollout`
+        call on the calling thread (no Python per leaf step). Bit-identical to
+        ``save; step(a, hold); state_vector(); restore`` for each action (the warm-start
+        is passed on; tests/test_speed.py)."""
+        if not self.batched:
+            raise InvalidInputError("held_leaves needs through_task=False and a task "
+                                    "state_vector (or no task)")
+        model, data, n = self._model, self._data, self.n_actions
+        steps = self.n_sub_steps * hold
+        if self._rollout is None or self._rollout[0] != steps:
+            size = mujoco.mj_stateSize(model, _ROLLOUT_STATE)
+            control_size = mujoco.mj_stateSize(model, _ROLLOUT_CONTROL)
+            controls = np.zeros((n, steps, control_size))
+            controls[:, :, :model.nu] = self.controls[:, None, :]  # ctrl comes first
+            self._rollout = (steps, rollout.Rollout(nthread=0), [mujoco.MjData(model)],
+                             [model] * n, np.empty((n, size)), np.empty((n, model.nv)),
+                             controls, np.empty((n, steps, size)), self.new_buffer())
+        _, runner, scratch, models, start, warm, controls, out, root = self._rollout
+        mujoco.mj_getState(model, data, start[0], _ROLLOUT_STATE)
+        start[1:] = start[0]
+        warm[:] = data.qacc_warmstart
+        if model.nu < controls.shape[2]:  # the applied forces of now, held as in `step`
+            applied = np.empty(controls.shape[2])
+            mujoco.mj_getState(model, data, applied, _ROLLOUT_CONTROL)
+            controls[:, :, model.nu:] = applied[model.nu:]
+        counts = tuple(scratch[0].warning[kind].number for kind in _INSTABILITY)
+        runner.rollout(models, scratch, start, controls, control_spec=_ROLLOUT_CONTROL,
+                       skip_checks=True, nstep=steps, initial_warmstart=warm, state=out)
+        # As in `_advance`: an unstable leaf is reset by MuJoCo (its time jumps back).
+        elapsed = out[:, -1, 0] - start[:, 0]
+        if (np.abs(elapsed - steps * self._dt) > 0.5 * self._dt).any() or counts != tuple(
+                scratch[0].warning[kind].number for kind in _INSTABILITY):
+            raise PhysicsDivergenceError(
+                "MuJoCo reported an unstable simulation in the look-ahead and reset the data")
+        final = out[:, -1]  # (time, qpos, qvel, act, ...) of each leaf
+        if self._states_fn is not None or self.task is None:
+            qpos = final[:, 1:1 + model.nq]
+            qvel = final[:, 1 + model.nq:1 + model.nq + model.nv]
+            leaves = (np.concatenate([qpos, qvel], axis=1) if self.task is None
+                      else np.asarray(self._states_fn(self.physics, qpos, qvel), dtype=float))
+            if not math.isfinite(leaves.sum()):
+                raise PhysicsDivergenceError(f"non-finite leaf state vectors {leaves}")
+            return leaves
+        self.save(root)
+        leaves = None
+        for action in range(n):  # the task's state vector of each leaf's qpos/qvel/act
+            mujoco.mj_setState(model, data, final[action], _ROLLOUT_STATE)
+            state = self.state_vector()
+            if leaves is None:
+                leaves = np.empty((n, state.shape[0]))
+            leaves[action] = state
+        self.restore(root)
+        return leaves
 
     def _advance(self, n: int) -> None:
         data = self._data

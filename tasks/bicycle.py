@@ -99,12 +99,22 @@ def action_table(actions: str, drive: float) -> collections.OrderedDict:
 
 @SUITE.add("benchmarking")
 def balance(time_limit=_DEFAULT_TIME_LIMIT, actions="5", noise=_NOISE, random_start=False,
-            initial_state=None, speed=SPEED, random=None, environment_kwargs=None):
-    """Returns the bicycle balance task (arguments: see `Balance`; `speed` in m/s)."""
+            initial_state=None, speed=SPEED, timestep=None, random=None,
+            environment_kwargs=None):
+    """Returns the bicycle balance task (arguments: see `Balance`; `speed` in m/s;
+    `timestep`: the physics timestep in s instead of the model's 2 ms, a whole fraction
+    of the 0.01 s control step — for fidelity studies, `benchmarks/bicycle_timestep.py`)."""
     environment_kwargs = dict(environment_kwargs or {})
     time_limit = check_time_limit(time_limit)
     speed = check_real("speed (m/s)", speed, 0.0, _MAX_SPEED, low_open=True)
     physics = Physics.from_xml_string(*get_model_and_assets())
+    if timestep is not None:
+        timestep = check_real("timestep (s)", timestep, 0.0, _CONTROL_TIMESTEP, low_open=True)
+        sub_steps = _CONTROL_TIMESTEP / timestep
+        if abs(sub_steps - round(sub_steps)) > 1e-9:
+            raise InvalidInputError(f"timestep must divide the {_CONTROL_TIMESTEP} s control "
+                                    f"step, got {timestep}")
+        physics.model.opt.timestep = timestep
     task = Balance(actions=actions, noise=noise, random_start=random_start,
                    initial_state=initial_state, speed=float(speed),
                    drive=speed / physics.tyre_radius(), random=random)
@@ -144,9 +154,7 @@ class Physics(mujoco.Physics):
 
     def tilt(self) -> float:
         """Lean ω of the frame from the vertical (rad), positive to the left."""
-        w, x, y, z = self.data.qpos[3:7]
-        # -(roll about the frame's x axis) from the third row of the rotation matrix.
-        return -math.atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+        return _tilt(*self.data.qpos[3:7])
 
     def tilt_rate(self) -> float:
         """dω/dt (rad/s): minus the frame's angular velocity about its own x axis."""
@@ -251,6 +259,18 @@ class Balance(base.Task):
         return np.array([physics.handlebar_angle(), physics.tilt(),
                          physics.handlebar_rate(), physics.tilt_rate()])
 
+    def state_vectors(self, physics: Physics, qpos: np.ndarray,
+                      qvel: np.ndarray) -> np.ndarray:
+        """`state_vector` of each row of qpos/qvel (the tilt by `math.atan2` row by row,
+        as `tilt`, so that the two agree bit for bit)."""
+        steer_q, steer_v = physics._index("steer", "qpos"), physics._index("steer", "dof")
+        out = np.empty((len(qpos), 4))
+        out[:, 0] = qpos[:, steer_q]
+        out[:, 1] = [_tilt(*row) for row in qpos[:, 3:7].tolist()]
+        out[:, 2] = qvel[:, steer_v]
+        out[:, 3] = -qvel[:, 3]
+        return out
+
     def observation_spec(self, physics):
         """Bounded specs where the model bounds a component (the handlebar's ±80° joint
         range, a tilt of at most ±90°); the rates are unbounded."""
@@ -281,6 +301,12 @@ class Balance(base.Task):
     def success(self, physics) -> bool:
         """Balanced: not fallen (at the end of an episode: held to the time limit)."""
         return not self.fallen(physics)
+
+
+def _tilt(w: float, x: float, y: float, z: float) -> float:
+    """The tilt of the frame quaternion (w, x, y, z): -(roll about the frame's x axis),
+    from the third row of the rotation matrix."""
+    return -math.atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
 
 
 def _check_state(state) -> np.ndarray:

@@ -220,6 +220,10 @@ class ReachTop(base.Task):
         """(position, speed), read from qpos/qvel only (valid right after a raw mj_step)."""
         return np.array([physics.data.qpos[0], physics.data.qvel[0]])
 
+    def state_vectors(self, physics, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """`state_vector` of each row of qpos/qvel."""
+        return np.stack([qpos[:, 0], qvel[:, 0]], axis=1)
+
     def observation_spec(self, physics):
         """Bounded specs (the state bounds), so that wrappers (e.g. shimmy's gymnasium
         environment) get a finite observation space."""

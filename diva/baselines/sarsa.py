@@ -53,20 +53,23 @@ class SarsaLambda:
         self.learning_curve: list[int] = []
         self.transitions = 0
 
-    def features(self, state, action: int) -> np.ndarray:
-        """Active tile indices of (state, action)."""
-        return self.coder.indices(state, extra=action)
+    def features(self, state, action: int, cells: np.ndarray | None = None) -> np.ndarray:
+        """Active tile indices of (state, action) (`cells`: the state's tile cells, if
+        already computed)."""
+        return self.coder.indices(state, extra=action, cells=cells)
 
-    def q_values(self, state) -> np.ndarray:
+    def q_values(self, state, cells: np.ndarray | None = None) -> np.ndarray:
         """q(s, a) for every action."""
-        return np.array([self.weights[self.features(state, a)].sum()
+        if cells is None:
+            cells = self.coder.cells(state)  # one grid look-up for all the actions
+        return np.array([self.weights[self.features(state, a, cells)].sum()
                          for a in range(len(self.controls))])
 
-    def act(self, state) -> int:
+    def act(self, state, cells: np.ndarray | None = None) -> int:
         """ε-greedy action (ties broken at random, from the learner's seeded RNG)."""
         if self.config.epsilon > 0 and self.rng.random() < self.config.epsilon:
             return int(self.rng.integers(len(self.controls)))
-        q = self.q_values(state)
+        q = self.q_values(state, cells)
         best = np.flatnonzero(q == q.max())
         return int(self.rng.choice(best))
 
@@ -79,11 +82,12 @@ class SarsaLambda:
             self.env.task.random.seed((self.seed * 100_003 + episode) % 2**32)
             time_step = self.env.reset()
             state = state_vector(self.env)
-            action = self.act(state)
+            cells = self.coder.cells(state)  # once per state, for every feature look-up
+            action = self.act(state, cells)
             traces = np.zeros_like(self.weights)
             steps = 0
             while not time_step.last():
-                active = self.features(state, action)
+                active = self.features(state, action, cells)
                 time_step = self.env.step(self.controls[action])
                 steps += 1
                 delta = float(time_step.reward) - self.weights[active].sum()
@@ -93,8 +97,9 @@ class SarsaLambda:
                     self.weights += alpha * delta * traces
                     break
                 state = state_vector(self.env)
-                next_action = self.act(state)
-                delta += c.gamma * self.weights[self.features(state, next_action)].sum()
+                cells = self.coder.cells(state)
+                next_action = self.act(state, cells)
+                delta += c.gamma * self.weights[self.features(state, next_action, cells)].sum()
                 self.weights += alpha * delta * traces
                 action = next_action
             self.learning_curve.append(steps)

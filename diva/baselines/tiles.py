@@ -21,9 +21,13 @@ class TileCoder:
       n_tilings: number of offset tilings (the book: 8).
       tiles: cells per dimension of each tiling (the book: 8 over the range).
       size: size of the index table (features are in [0, size)).
+      cache: remember each (cells, extra)'s indices (one dict look-up per point instead of
+        one per tiling); False: always hash tiling by tiling, the reference the cache is
+        tested against.
     """
 
-    def __init__(self, low, high, n_tilings: int = 8, tiles: int = 8, size: int = 4096):
+    def __init__(self, low, high, n_tilings: int = 8, tiles: int = 8, size: int = 4096,
+                 cache: bool = True):
         self.low = np.asarray(low, dtype=float)
         self.high = np.asarray(high, dtype=float)
         if self.low.shape != self.high.shape or self.low.ndim != 1 or \
@@ -39,17 +43,33 @@ class TileCoder:
         self._scale = self.tiles / (self.high - self.low)
         self._table: dict[tuple, int] = {}
         self.collisions = 0
+        # (cells bytes, extra) -> indices. Valid forever once computed: the table only
+        # grows, and a full table's shared slot is a fixed hash of the key.
+        self._cache: dict[tuple, np.ndarray] | None = {} if cache else None
 
     def cells(self, point) -> np.ndarray:
         """``(n_tilings, d)`` integer grid coordinates of the active tile of each tiling."""
-        x = np.clip(np.asarray(point, dtype=float), self.low, self.high)
+        # minimum(maximum()) is np.clip's result without its Python-level dispatch.
+        x = np.minimum(np.maximum(np.asarray(point, dtype=float), self.low), self.high)
         return np.floor((x - self.low) * self._scale + self._offsets).astype(int)
 
-    def indices(self, point, extra: int = 0) -> np.ndarray:
+    def indices(self, point, extra: int = 0, cells: np.ndarray | None = None) -> np.ndarray:
         """The `n_tilings` active feature indices of `point`; `extra` (e.g. the action)
-        selects a separate set of tiles."""
+        selects a separate set of tiles; `cells` (from `cells(point)`) saves computing
+        them again for the same point. The result must not be modified."""
+        if cells is None:
+            cells = self.cells(point)
+        if self._cache is None:
+            return self._hashed(cells, extra)
+        key = (cells.tobytes(), extra)
+        out = self._cache.get(key)
+        if out is None:
+            out = self._cache[key] = self._hashed(cells, extra)
+        return out
+
+    def _hashed(self, cells: np.ndarray, extra: int) -> np.ndarray:
         out = np.empty(self.n_tilings, dtype=int)
-        for k, cell in enumerate(self.cells(point).tolist()):
+        for k, cell in enumerate(cells.tolist()):
             key = (k, extra, *cell)
             index = self._table.get(key)
             if index is None:

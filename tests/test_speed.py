@@ -1,0 +1,139 @@
+"""The speed paths give the plain paths' results bit for bit (fixed seeds)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import diva
+from diva import tasks
+from diva.baselines import SarsaConfig, SarsaLambda
+from diva.baselines.tiles import TileCoder
+
+
+def _moved(env, action: int, steps: int):
+    _, controls = diva.action_table(env)
+    env.reset()
+    for _ in range(steps):
+        env.step(controls[action])
+
+
+@pytest.mark.parametrize(("domain", "task", "hold"),
+                         [("hill_car", "reach_top", 1), ("hill_car", "reach_top", 4),
+                          ("bicycle", "balance", 5),
+                          ("cartpole", "balance", 3)])  # a suite task, through its adapter
+def test_batched_leaves_equal_the_walk(domain, task, hold):
+    env = tasks.load(domain, task, {"random": 3})
+    _moved(env, 1, 20)
+    sim = diva.MuJoCoSimulator.from_env(env)
+    batched = diva.LookAhead(sim, lambda s: s[:, 0], depth=1, hold=hold)
+    walk = diva.LookAhead(sim, lambda s: s[:, 0], depth=1, hold=hold, batched=False)
+    assert batched.batched and not walk.batched
+    before = sim.new_buffer()
+    sim.save(before)
+    fast = batched.leaf_states().copy()
+    after = sim.new_buffer()
+    sim.save(after)
+    np.testing.assert_array_equal(after, before)  # the root state is untouched
+    np.testing.assert_array_equal(fast, walk.leaf_states())
+
+
+def test_batched_leaves_without_a_state_vector_hook_read_qpos_qvel():
+    env = tasks.load("hill_car", "reach_top", {"random": 0})
+    _moved(env, 2, 10)
+    _, controls = diva.action_table(env)
+    sim = diva.MuJoCoSimulator(env.physics, controls, 15)  # no task: (qpos, qvel)
+    leaves = diva.LookAhead(sim, lambda s: s[:, 0], hold=2).leaf_states().copy()
+    walk = diva.LookAhead(sim, lambda s: s[:, 0], hold=2, batched=False).leaf_states()
+    np.testing.assert_array_equal(leaves, walk)
+
+
+def test_planning_through_the_task_or_deeper_keeps_the_walk():
+    env = tasks.load("bicycle", "balance", {"random": 0})
+    env.reset()
+    noisy = diva.MuJoCoSimulator.from_env(env, through_task=True)
+    assert not diva.LookAhead(noisy, lambda s: s[:, 0]).batched
+    nominal = diva.MuJoCoSimulator.from_env(env)
+    assert not diva.LookAhead(nominal, lambda s: s[:, 0], depth=2).batched
+
+
+def test_batched_leaves_raise_on_divergence():
+    env = tasks.load("hill_car", "reach_top", {"random": 0})
+    env.reset()
+    env.physics.data.qvel[0] = 1e300  # MuJoCo resets such a state while stepping
+    sim = diva.MuJoCoSimulator.from_env(env)
+    with pytest.raises(diva.PhysicsDivergenceError):
+        diva.LookAhead(sim, lambda s: s[:, 0]).leaf_states()
+
+
+def test_bicycle_state_vectors_equal_state_vector():
+    env = tasks.load("bicycle", "balance", {"random": 1})
+    _moved(env, 3, 60)
+    physics, task = env.physics, env.task
+    rows = [(physics.data.qpos.copy(), physics.data.qvel.copy(), task.state_vector(physics))]
+    for _ in range(5):
+        env.step(diva.action_table(env)[1][1])
+        rows.append((physics.data.qpos.copy(), physics.data.qvel.copy(),
+                     task.state_vector(physics)))
+    qpos, qvel, expected = (np.array(column) for column in zip(*rows, strict=True))
+    np.testing.assert_array_equal(task.state_vectors(physics, qpos, qvel), expected)
+
+
+def test_greedy_episodes_agree_with_and_without_batching():
+    from diva.study.bicycle import default_variant, learn
+
+    # A short episode from a lean (the policy has to work): every decision compared.
+    config = dataclasses.replace(default_variant("mujoco"), mss=10, n_pairs=300, steps=150,
+                                 initial_tilt=3.0)
+    learned = learn(config, 0)
+    env = learned.env
+    runs = []
+    for batched in (True, False):
+        policy = diva.GreedyPolicy(env, learned.utility, depth=config.depth,
+                                   hold=config.hold, batched=batched)
+        (episode,) = diva.evaluate(env, policy, seed=4, record=True)
+        runs.append(episode)
+    np.testing.assert_array_equal(runs[0]["states"], runs[1]["states"])
+    np.testing.assert_array_equal(runs[0]["actions"], runs[1]["actions"])
+
+
+def test_sarsa_with_the_tile_cache_learns_the_same_weights():
+    learned = []
+    for cache in (True, False):
+        env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+        learner = SarsaLambda(env, SarsaConfig(episodes=3), seed=5)
+        coder = learner.coder
+        learner.coder = TileCoder(coder.low, coder.high, coder.n_tilings, coder.tiles,
+                                  coder.size, cache=cache)
+        learner.train()
+        learned.append(learner)
+    np.testing.assert_array_equal(learned[0].weights, learned[1].weights)
+    assert learned[0].learning_curve == learned[1].learning_curve
+
+
+def test_tile_cache_keeps_collision_slots():
+    rng = np.random.default_rng(0)
+    points = rng.uniform(0, 1, (300, 2))
+    coders = [TileCoder([0, 0], [1, 1], n_tilings=4, tiles=8, size=64, cache=cache)
+              for cache in (True, False)]
+    for _ in range(2):  # the second pass is served from the cache
+        for point in points:
+            np.testing.assert_array_equal(coders[0].indices(point, 1),
+                                          coders[1].indices(point, 1))
+
+
+def test_in_place_kernel_and_pair_gram_equal_the_plain_formulas():
+    from diva.ranking import RankSVM
+
+    rng = np.random.default_rng(2)
+    z = rng.uniform(size=(300, 3))
+    ranker = RankSVM(gamma=7.0)
+    ranker.gamma_ = 7.0
+    sq = (z * z).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (z @ z.T)
+    plain = np.exp(-ranker.gamma_ * np.maximum(sq, 0.0))
+    k = ranker._kernel(z, z)
+    np.testing.assert_array_equal(k, plain)
+    b, w = rng.integers(300, size=(2, 500))
+    pair = k[np.ix_(b, b)] - k[np.ix_(b, w)] - k[np.ix_(w, b)] + k[np.ix_(w, w)]
+    np.testing.assert_array_equal(RankSVM._pair_gram(k, b, w),
+                                  np.block([[pair, -pair], [-pair, pair]]))
