@@ -92,8 +92,8 @@ def one_run(friction: float, seed: int, solved, tau_sets) -> dict:
 
 
 def sarsa_transitions(friction: float) -> float | None:
-    """Mean transitions of SARSA(λ)'s 100 training episodes in docs/fig2.sqlite."""
-    db = ROOT / "docs" / "fig2.sqlite"
+    """Mean transitions of SARSA(λ)'s 100 training episodes in docs/results.sqlite."""
+    db = ROOT / "docs" / "results.sqlite"
     con = sqlite3.connect(f"file:{db}?mode=ro&immutable=1", uri=True)
     rows = con.execute("SELECT metrics, config FROM runs WHERE method = 'sarsa' AND "
                        "abs(friction - ?) < 1e-9", (friction,)).fetchall()
@@ -154,7 +154,7 @@ def hill_car(out=sys.stdout.write) -> None:
             f"{np.mean([p['tau_grid'] for _, p in picks]):.3f} | {used:,.0f} |\n\n"
             f"Iterations selected (0..{K}): {', '.join(str(c) for c in chosen)}. "
             + (f"SARSA(λ)'s 100 training episodes: {sarsa:,.0f} transitions "
-               f"(docs/fig2.sqlite), {sarsa / used:.1f}x the selected DIVA's.\n\n"
+               f"(docs/results.sqlite), {sarsa / used:.1f}x the selected DIVA's.\n\n"
                if sarsa else "\n\n"))
 
 

@@ -5,6 +5,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -53,6 +54,24 @@ def _finite_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+MAX_WORKERS = 1024  # local worker processes
+
+
+def _n_jobs(text: str) -> int:
+    """An argparse type: joblib's worker count, 1 .. MAX_WORKERS, or -k for all cores
+    but k - 1 (0 and fewer than one core are refused)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    cores = os.cpu_count() or 1
+    if value == 0 or value > MAX_WORKERS or value < -cores:
+        raise argparse.ArgumentTypeError(
+            f"expected 1 .. {MAX_WORKERS} workers, or -1 .. -{cores} (all cores, all but "
+            f"one, ...), got {value}")
     return value
 
 
@@ -185,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
     bike.add_argument("--recipe", choices=("diva", "paper"), default="diva",
                       help="base setting: the model's DIVA variant or the paper's recipe "
                            "(default diva)")
-    bike.add_argument("--jobs", type=int, default=-1,
+    bike.add_argument("--jobs", type=_n_jobs, default=-1,
                       help="parallel runs (default -1: all cores)")
     _add_config_flags(bike, BicycleConfig, _bicycle_bases(), skip=_BICYCLE_FIXED)
 
@@ -218,7 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="local worker processes, or Ray tasks")
     sweep.add_argument("--address", help="Ray cluster address host:port, with --backend ray "
                                           "(default: start a local Ray instance)")
-    sweep.add_argument("--jobs", type=int, default=-1, help="parallel runs (-1: all cores)")
+    sweep.add_argument("--jobs", type=_n_jobs, default=-1,
+                       help="parallel runs (-1: all cores)")
     sweep.add_argument("--json", action="store_true", help="print one JSON object")
 
     oracle = commands.add_parser(
@@ -231,6 +251,28 @@ def build_parser() -> argparse.ArgumentParser:
     oracle.add_argument("--seed", type=_SEED, default=0,
                         help="seed of the first valley start (default 0)")
     oracle.add_argument("--json", action="store_true", help="print one JSON object")
+
+    reproduce = commands.add_parser(
+        "reproduce", help="every experiment behind the paper's tables and figures, and "
+                          "their pages, through one resumable store",
+        description="Runs Fig. 1, the friction sweep of Fig. 2 (diva, diva-mf, diva-iter, "
+                    "sarsa; 13 frictions x 20 runs), its figure and tables with the "
+                    "oracle's optimality ratios, and the bicycle table (the paper's "
+                    "recipe, this project's variant and model-free DIVA on both models, 20 "
+                    "runs of up to 30,000 steps per row), then writes the pages. Runs "
+                    "already in --db are not run again. --quick: the same parts on a few "
+                    "runs (a smoke test, minutes).")
+    reproduce.add_argument("--quick", action="store_true",
+                           help="2 frictions, 1 run per point, short bicycle episodes")
+    reproduce.add_argument("--out", default="docs", help="output folder (default docs)")
+    reproduce.add_argument("--db", help="results database (default OUT/results.sqlite)")
+    reproduce.add_argument("--backend", choices=("local", "ray"), default="local",
+                           help="local worker processes, or Ray tasks")
+    reproduce.add_argument("--address", help="Ray cluster address host:port, with --backend "
+                                              "ray (default: start a local Ray instance)")
+    reproduce.add_argument("--jobs", type=_n_jobs, default=-1,
+                           help="parallel runs (default -1: all cores)")
+    reproduce.add_argument("--json", action="store_true", help="print one JSON object")
 
     report = commands.add_parser("report", help="figures and tables from a sweep database")
     report.add_argument("--db", default="diva-sweeps.sqlite", help="results database")
@@ -250,12 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _sweep(args) -> int:
     from diva.study.sweep import friction_jobs, parse_frictions, parse_methods, run_sweep
 
-    if args.address is not None:
-        if args.backend != "ray":
-            raise InvalidInputError("--address needs --backend ray")
-        if args.jobs != -1:
-            raise InvalidInputError("--jobs sets the local worker count; with --address the "
-                                    "cluster's size decides (leave --jobs out)")
+    _check_backend(args)
     jobs = friction_jobs(parse_frictions(args.frictions), parse_methods(args.methods),
                          args.runs, args.sarsa_episodes)
     print(f"diva: sweep {args.kind}: {len(jobs)} runs -> {args.db} ({args.backend})",
@@ -268,6 +305,37 @@ def _sweep(args) -> int:
     else:
         print(f"{summary['ran']} runs done, {summary['skipped']} already in {summary['db']}, "
               f"{summary['wall_s']:.0f} s")
+    return 0
+
+
+def _check_backend(args) -> None:
+    """`--address` and `--jobs` against `--backend` (sweep, reproduce)."""
+    if args.address is not None:
+        if args.backend != "ray":
+            raise InvalidInputError("--address needs --backend ray")
+        if args.jobs != -1:
+            raise InvalidInputError("--jobs sets the local worker count; with --address the "
+                                    "cluster's size decides (leave --jobs out)")
+
+
+def _reproduce(args) -> int:
+    from diva.study.reproduce import reproduce
+    from diva.study.sweep import check_reachable
+
+    _check_backend(args)
+    if args.backend == "ray" and args.address:
+        check_reachable(args.address)
+    result = reproduce(args.out, args.db, quick=args.quick, n_jobs=args.jobs,
+                       backend=args.backend, address=args.address, progress=not args.json,
+                       echo=lambda line: print(f"diva: {line}", file=sys.stderr))
+    if args.json:
+        json.dump(result, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        for name, seconds in result["wall_s"].items():
+            print(f"{name:8s} {seconds:7.0f} s")
+        print(f"{'total':8s} {result['total_s']:7.0f} s; pages in {args.out} "
+              f"(summary: {result['files']['summary']})")
     return 0
 
 
@@ -508,6 +576,8 @@ def _dispatch(args) -> int:
             return _sweep(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "reproduce":
+            return _reproduce(args)
         if args.command == "oracle":
             return _oracle(args)
     except InvalidInputError as error:  # bad input only; a bug keeps its traceback

@@ -71,7 +71,7 @@ def test_every_option_has_help_and_shows_its_default():
 def test_report_json_names_the_files(tmp_path, capsys):
     from diva import cli
 
-    db = "docs/fig2.sqlite"
+    db = "docs/results.sqlite"
     assert cli.main(["report", "--db", db, "--out", str(tmp_path), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["runs"] > 0 and result["figure"].endswith("fig2_friction.png")

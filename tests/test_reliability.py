@@ -49,7 +49,7 @@ def test_refused_database_inputs_are_left_untouched(scratch, cli_error):
 
 
 def test_report_reads_a_committed_database_without_leaving_files(tmp_path):
-    db = Path(__file__).parent.parent / "docs" / "fig2.sqlite"
+    db = Path(__file__).parent.parent / "docs" / "results.sqlite"
     before = db.read_bytes()
     from diva.study.sweep import ResultStore
 

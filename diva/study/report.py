@@ -131,17 +131,26 @@ def optimality_table(rows: list[dict], grid=(341, 281)) -> str:
 
 
 def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
-                 oracle: bool = False) -> dict:
+                 oracle: bool = False, grid: tuple[int, int] = (341, 281), jobs=None,
+                 command: str | None = None) -> dict:
     """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out` (with `oracle`,
-    also the optimality ratios against the value-iteration oracle)."""
+    also the optimality ratios against the value-iteration oracle on `grid`). With
+    `jobs`, only their runs are reported, and every one must be stored; `command` names
+    the command in the page (default: the `diva report` one)."""
     from diva.viz import figures
 
     path = Path(db)
     store = ResultStore(path, readonly=True)
     try:
-        rows = store.rows(sweep)
+        rows = store.rows(sweep, keys=jobs is not None)
     finally:
         store.close()
+    if jobs is not None:
+        wanted = {(job.config_hash(), job.seed) for job in jobs}
+        rows = [row for row in rows if (row.pop("config_hash"), row["seed"]) in wanted]
+        if len(rows) != len(wanted):
+            raise InvalidInputError(f"the database {str(path)!r} lacks "
+                                    f"{len(wanted) - len(rows)} runs of the sweep")
     if not rows:
         raise InvalidInputError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
     stats = sweep_statistics(rows)
@@ -149,7 +158,8 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
     marks = {m: significant_frictions(stats, m) for m in ("diva", "diva-mf", "diva-iter")}
     figure = figures.friction_sweep(stats, out / "fig2_friction.png", significant=marks)
     table = out / "fig2_friction.md"
-    command = f"diva report --db {db} --out {out}" + (" --oracle" if oracle else "")
+    if command is None:
+        command = f"diva report --db {db} --out {out}" + (" --oracle" if oracle else "")
     table.parent.mkdir(parents=True, exist_ok=True)
     table.write_text(
         "# Friction sweep (Fig. 2)\n\n"
@@ -157,6 +167,7 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
         "goal per run; a failed run counts as the time limit (1,000 steps). Two-sided "
         "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats)
         + ("\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from the "
-           "same start (`diva.study.oracle`, grid 341 x 281), mean over the runs that reached the "
-           "goal (their count in brackets).\n\n" + optimality_table(rows) if oracle else ""))
+           f"same start (`diva.study.oracle`, grid {grid[0]} x {grid[1]}), mean over the runs "
+           "that reached the goal (their count in brackets).\n\n"
+           + optimality_table(rows, grid) if oracle else ""))
     return {"figure": str(figure), "table": str(table), "runs": len(rows)}

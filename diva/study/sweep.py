@@ -76,6 +76,10 @@ class Job:
                 # Configurations from before rank iteration existed keep their hashes.
                 for name in ("iterations", "iteration_runs", "holdout"):
                     params.pop(name)
+                # So do those from before the ranker could be chosen (exact, the only one
+                # then; checked: stored runs and reruns agree).
+                if params["ranker"] == "exact":
+                    params.pop("ranker")
         # The job's method last: diva-iter runs HillCarConfig's method "diva".
         return {"task": "hill_car/reach_top", **params, "method": self.method,
                 "friction": self.friction}
@@ -84,6 +88,11 @@ class Job:
         """The first 16 hex digits of the SHA-256 of `config` (the store's key, with the seed)."""
         text = json.dumps(self.config(), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def run(self) -> dict:
+        """Runs the job (`run_job`). Any job with `method`, `friction`, `seed`, `config`,
+        `config_hash` and `run` can go through `run_sweep` and the store."""
+        return run_job(self)
 
 
 MAX_POINTS = 10_000  # frictions of one sweep
@@ -325,23 +334,30 @@ class ResultStore:
                  int(metrics["steps"]), int(bool(metrics["success"])),
                  float(metrics["wall_s"]), json.dumps(versions)))
 
-    def rows(self, sweep: str | None = None) -> list[dict]:
-        """The stored runs (of one sweep, if given), with their metrics and configurations."""
-        query = "SELECT method, friction, seed, steps, success, metrics, config FROM runs"
+    def rows(self, sweep: str | None = None, keys: bool = False) -> list[dict]:
+        """The stored runs (of one sweep, if given), with their metrics and configurations
+        (and with `keys`, their ``config_hash``)."""
+        query = ("SELECT method, friction, seed, steps, success, metrics, config, config_hash "
+                 "FROM runs")
         args: tuple = ()
         if sweep is not None:
             query += " WHERE sweep = ?"
             args = (sweep,)
-        return [{"method": m, "friction": f, "seed": s, "steps": st, "success": bool(ok),
-                 "metrics": json.loads(js), "config": json.loads(cfg)}
-                for m, f, s, st, ok, js, cfg in self.connection.execute(query, args)]
+        rows = []
+        for m, f, s, st, ok, js, cfg, key in self.connection.execute(query, args):
+            row = {"method": m, "friction": f, "seed": s, "steps": st, "success": bool(ok),
+                   "metrics": json.loads(js), "config": json.loads(cfg)}
+            if keys:
+                row["config_hash"] = key
+            rows.append(row)
+        return rows
 
 
 def _local(jobs: list[Job], n_jobs: int) -> Iterator[tuple[Job, dict]]:
     from joblib import delayed
 
     def run(job):
-        return job, run_job(job)
+        return job, job.run()
 
     yield from parallel((delayed(run)(job) for job in jobs), n_jobs, ordered=False)
 
@@ -379,6 +395,10 @@ def _runtime_env() -> dict | None:
     return None
 
 
+def _run(job) -> dict:
+    return job.run()
+
+
 def _ray(jobs: list[Job], address: str | None, n_jobs: int) -> Iterator[tuple[Job, dict]]:
     try:
         import ray
@@ -392,7 +412,7 @@ def _ray(jobs: list[Job], address: str | None, n_jobs: int) -> Iterator[tuple[Jo
         else:
             ray.init(num_cpus=None if n_jobs < 1 else n_jobs, include_dashboard=False,
                      log_to_driver=False)
-    remote = ray.remote(run_job)
+    remote = ray.remote(_run)
     try:
         pending = {remote.remote(job): job for job in jobs}
         while pending:
