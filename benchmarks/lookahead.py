@@ -1,11 +1,13 @@
 """Greedy decisions per second on the hill car, against the raw mj_step bound.
 
-    python benchmarks/lookahead.py [--decisions 5000] [--states 50]
+    python benchmarks/lookahead.py [--decisions 5000] [--states 50] [--plain]
 
 A depth-1 decision applies each of the 3 actions for one control step (15 physics steps)
 from the current state, scores the 3 leaves and restores the state: 45 `mj_step`s. The
 bound is the time of those 45 physics steps as one raw `mj_step(m, d, 45)` call from the
-same states; the ratio is decision time / bound. Prints one JSON object.
+same states; the ratio is decision time / bound. `--plain`: the Python tree walk instead
+of the leaves batched in one `mujoco.rollout` call (the same decisions). Prints one JSON
+object.
 """
 
 import argparse
@@ -25,11 +27,12 @@ def main():
     parser.add_argument("--decisions", type=int, default=5000)
     parser.add_argument("--states", type=int, default=50, help="trajectory states to time from")
     parser.add_argument("--friction", type=float, default=0.01)
+    parser.add_argument("--plain", action="store_true", help="the tree walk, not batched")
     args = parser.parse_args()
 
     env = tasks.load("hill_car", "reach_top", {"friction": args.friction, "random": 0})
     ranker = diva.RankSVM(gamma=1.0, C=10.0).fit(diva.murphy_sequences(env, n=1, length=1000))
-    policy = diva.GreedyPolicy(env, ranker)
+    policy = diva.GreedyPolicy(env, ranker, batched=not args.plain)
     sim, lookahead = policy.simulator, policy.lookahead
     n_steps = sim.n_actions * sim.n_sub_steps
     (episode,) = diva.evaluate(env, policy, episodes=1, seed=0, record=True)
@@ -63,6 +66,7 @@ def main():
     raw = (timings["raw"] - timings["restore"]) / count
     print(json.dumps({
         "benchmark": "hill_car greedy depth 1",
+        "path": "tree walk" if args.plain else "batched rollout",
         "command": "python benchmarks/lookahead.py",
         "machine": f"{platform.machine()}, {platform.python_implementation()} "
                    f"{platform.python_version()}, mujoco {mujoco.__version__}",

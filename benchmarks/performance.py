@@ -1,12 +1,18 @@
-"""Regenerates docs/PERFORMANCE.md from the timing benchmarks (JSON from each).
+"""Regenerates docs/PERFORMANCE.md: every speed change timed before/after in one run.
 
-    python benchmarks/performance.py > docs/PERFORMANCE.md
+    python benchmarks/performance.py [--reproduce-summary FILE] > docs/PERFORMANCE.md
 
-Runs: benchmarks/lookahead.py, benchmarks/bicycle_speed.py, a profile of 3,000 bicycle
-control steps, one oracle solve, and the exact/fast ranker fit at 2,000 and 100,000
-constraints. About two minutes on a 2-core machine.
+Runs, on an otherwise idle machine: benchmarks/lookahead.py and benchmarks/bicycle_speed.py
+with and without `--plain` (the tree walk against the batched `mujoco.rollout` leaves;
+30,000 bicycle steps each), SARSA(λ)'s 100 training episodes with and without the tile
+cache, the ranking SVM's kernel and pair gram with temporaries and in place, one sweep
+job per method, profiles of a bicycle episode and of the two slowest sweep jobs, one
+oracle solve and the ranker fits. `--reproduce-summary` takes the `reproduce.md` of a
+`diva reproduce` run from an empty store, for the wall-time goal. About 8 minutes on a
+2-core machine.
 """
 
+import argparse
 import cProfile
 import io
 import json
@@ -29,17 +35,26 @@ def run_json(script: str, *args: str) -> dict:
     return json.loads(done.stdout)
 
 
-def bicycle_profile(steps: int = 3000) -> str:
-    import diva
-    from diva import tasks
-    from diva.study.bicycle import BicycleConfig, bicycle_ranker, sample_sequences
+def profile_lines(call, lines: int = 8) -> str:
+    """The top `lines` functions of `call` by own time (no machine paths)."""
+    profiler = cProfile.Profile()
+    profiler.runcall(call)
+    stream = io.StringIO()
+    stats = pstats.Stats(profiler, stream=stream).strip_dirs()  # no machine paths in docs
+    stats.sort_stats("tottime").print_stats(lines)
+    text = [line for line in stream.getvalue().splitlines() if line.strip()]
+    start = next(i for i, line in enumerate(text) if "ncalls" in line)
+    return "\n".join(text[start:start + lines + 1])
 
-    # The 4-D depth-2 variant (the paper's data every 10th state, mirrored) these
-    # timings were first taken with; the MuJoCo default holds each action 5 steps.
-    config = BicycleConfig(model="mujoco", stride=10, mirror=True)
-    env = tasks.load("bicycle", "balance", {"random": 0, "time_limit": 1e9})
-    ranker = bicycle_ranker(config, 0).fit(sample_sequences(config, np.random.default_rng(0), env))
-    policy = diva.GreedyPolicy(env, ranker, depth=2)
+
+def bicycle_episode(steps: int = 3000):
+    import diva
+    from diva.study.bicycle import MAX_STEPS, default_variant, learn
+
+    config = default_variant("mujoco", steps=MAX_STEPS)
+    learned = learn(config, 0)
+    env = learned.env
+    policy = diva.GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
     _, controls = diva.action_table(env)
 
     def episode():
@@ -49,14 +64,69 @@ def bicycle_profile(steps: int = 3000) -> str:
             if time_step.last():
                 time_step = env.reset()
 
-    profiler = cProfile.Profile()
-    profiler.runcall(episode)
-    stream = io.StringIO()
-    stats = pstats.Stats(profiler, stream=stream).strip_dirs()  # no machine paths in docs
-    stats.sort_stats("tottime").print_stats(8)
-    lines = [line for line in stream.getvalue().splitlines() if line.strip()]
-    start = next(i for i, line in enumerate(lines) if "ncalls" in line)
-    return "\n".join(lines[start:start + 9])
+    return episode
+
+
+def sarsa_timing() -> dict:
+    """SARSA(λ) at friction 0.01, seed 0, 100 episodes: per-tiling hashing vs the cache."""
+    from diva import tasks
+    from diva.baselines import SarsaConfig, SarsaLambda
+    from diva.baselines.tiles import TileCoder
+
+    out = {}
+    for cache in (False, True):
+        env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+        learner = SarsaLambda(env, SarsaConfig(), seed=0)
+        c = learner.coder
+        learner.coder = TileCoder(c.low, c.high, c.n_tilings, c.tiles, c.size, cache=cache)
+        start = time.perf_counter()
+        learner.train()
+        out[cache] = (time.perf_counter() - start, learner.weights.copy())
+    assert np.array_equal(out[False][1], out[True][1]), "the cache changed SARSA's weights"
+    return {"before_s": out[False][0], "after_s": out[True][0]}
+
+
+def kernel_timing(states: int = 6000, pairs: int = 5000) -> dict:
+    """The exact ranker's kernel and mirrored pair gram at rank iteration's sizes."""
+    from diva.ranking import RankSVM
+
+    rng = np.random.default_rng(0)
+    z = rng.uniform(size=(states, 2))
+    b, w = rng.integers(states, size=(2, pairs))
+    ranker = RankSVM(gamma=1.0)
+    ranker.gamma_ = 1.0
+
+    def before():  # the code before the change, with its temporaries
+        sq = (z * z).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (z @ z.T)
+        np.maximum(sq, 0.0, out=sq)
+        k = np.exp(-ranker.gamma_ * sq)
+        pair = k[np.ix_(b, b)] - k[np.ix_(b, w)] - k[np.ix_(w, b)] + k[np.ix_(w, w)]
+        return np.block([[pair, -pair], [-pair, pair]])
+
+    def after():
+        return RankSVM._pair_gram(ranker._kernel(z, z), b, w)
+
+    timings = {}
+    for name, call in (("before", before), ("after", after)):
+        start = time.perf_counter()
+        gram = call()
+        timings[f"{name}_s"] = time.perf_counter() - start
+        timings[name] = gram
+    assert np.array_equal(timings.pop("before"), timings.pop("after")), "gram changed"
+    return timings
+
+
+def sweep_jobs() -> tuple[list[tuple[str, float]], str, str]:
+    from diva.study.sweep import Job, run_job
+
+    rows = []
+    for method in ("diva", "diva-mf", "diva-iter", "sarsa"):
+        start = time.perf_counter()
+        run_job(Job(method, 0.01, 0))
+        rows.append((method, time.perf_counter() - start))
+    iteration = profile_lines(lambda: run_job(Job("diva-iter", 0.01, 0)))
+    sarsa = profile_lines(lambda: run_job(Job("sarsa", 0.01, 0)))
+    return rows, iteration, sarsa
 
 
 def ranker_fits() -> list[tuple[str, int, float]]:
@@ -74,54 +144,125 @@ def ranker_fits() -> list[tuple[str, int, float]]:
     return rows
 
 
+def reproduce_rows(path: Path | None) -> tuple[str, float | None]:
+    """The part table of a `diva reproduce` summary page, and its total (s)."""
+    if path is None:
+        return "", None
+    lines = [line for line in path.read_text().splitlines() if line.startswith("|")]
+    total = next(float(line.split("|")[2]) for line in lines if line.startswith("| total"))
+    # Only the wall-time columns: a first run from an empty store ran every run.
+    return "\n".join(lines) + "\n", total
+
+
+def goal(met: bool) -> str:
+    return "met" if met else "**not met**"
+
+
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--reproduce-summary", type=Path,
+                        help="reproduce.md of a `diva reproduce` run from an empty store")
+    args = parser.parse_args()
     from diva.study import oracle
 
-    hill = run_json("lookahead.py")
-    bike = run_json("bicycle_speed.py")
+    hill = {plain: run_json("lookahead.py", *(["--plain"] if plain else []))
+            for plain in (True, False)}
+    bike = {plain: run_json("bicycle_speed.py", *(["--plain"] if plain else []))
+            for plain in (True, False)}
+    sarsa = sarsa_timing()
+    kernel = kernel_timing()
+    jobs, iteration_profile, sarsa_profile = sweep_jobs()
     start = time.perf_counter()
     solved = oracle.solve(0.01, 341, 281)
     oracle_s = time.perf_counter() - start
     fits = ranker_fits()
-    profile = bicycle_profile()
+    bike_profile = profile_lines(bicycle_episode())
+    table, total = reproduce_rows(args.reproduce_summary)
+
+    h, b = hill[False], bike[False]
+    hill_utility = h["utility_us"] / h["raw_mj_step_us"]
     out = sys.stdout.write
     out("# Performance\n\n"
-        "Made by `python benchmarks/performance.py > docs/PERFORMANCE.md` on "
-        f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}; "
-        "every table "
-        "below names the script that produced it.\n\n"
-        "## Look-ahead against the raw `mj_step` bound\n\n"
+        "Made by `python benchmarks/performance.py --reproduce-summary <reproduce.md of a "
+        "fresh run> > docs/PERFORMANCE.md` on "
+        f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}, "
+        "in one run: every before/after pair below was measured side by side. Every speed "
+        "change keeps results bit-identical by seed (`tests/test_speed.py`; the stored "
+        "sweep runs were rerun and agree).\n\n")
+    out("## Goals\n\n| goal | measured | |\n|---|---|---|\n")
+    if total is not None:
+        out(f"| `diva reproduce` from an empty store ≤ 20 min | {total / 60:.0f} min | "
+            f"{goal(total <= 1200)} |\n")
+    out(f"| 30,000-step MuJoCo bicycle episode, default look-ahead, one core ≤ 15 s | "
+        f"{b['episode_s']:.1f} s | {goal(b['episode_s'] <= 15)} |\n"
+        f"| look-ahead ÷ raw `mj_step` of the same physics steps ≤ 1.3, hill car | "
+        f"{h['ratio_to_raw_mj_step']:.2f} | {goal(h['ratio_to_raw_mj_step'] <= 1.3)} |\n"
+        f"| the same, MuJoCo bicycle | {b['ratio_to_raw_mj_step']:.2f} | "
+        f"{goal(b['ratio_to_raw_mj_step'] <= 1.3)} |\n"
+        f"| utility scoring ≤ 0.5 of the physics time per decision, hill car | "
+        f"{hill_utility:.2f} | {goal(hill_utility <= 0.5)} |\n"
+        f"| the same, MuJoCo bicycle | {b['utility_share_of_physics']:.2f} | "
+        f"{goal(b['utility_share_of_physics'] <= 0.5)} |\n\n")
+    out("## Each change, before and after\n\n"
+        "| change | measured on | before | after | speed-up | command |\n"
+        "|---|---|---|---|---|---|\n")
+    for name, data, command in (("hill car, depth 1", hill, "python benchmarks/lookahead.py"),
+                                ("MuJoCo bicycle default, depth 1 hold 5", bike,
+                                 "python benchmarks/bicycle_speed.py")):
+        before, after = data[True]["decision_us"], data[False]["decision_us"]
+        out(f"| look-ahead leaves in one `mujoco.rollout` call instead of a Python walk | "
+            f"{name}: µs per decision | {before:.0f} | {after:.0f} | {before / after:.2f}x | "
+            f"`{command} [--plain]` |\n")
+    before, after = bike[True]["episode_s"], bike[False]["episode_s"]
+    out(f"| (the same) | 30,000-step bicycle episode, s | {before:.1f} | {after:.1f} | "
+        f"{before / after:.2f}x | `python benchmarks/bicycle_speed.py [--plain]` |\n"
+        f"| tile indices cached per (cells, action) instead of hashed per tiling | SARSA(λ) "
+        f"100 episodes at friction 0.01, s | {sarsa['before_s']:.2f} | {sarsa['after_s']:.2f} | "
+        f"{sarsa['before_s'] / sarsa['after_s']:.2f}x | this script |\n"
+        f"| kernel and mirrored pair gram built in place | exact ranker, 6,000 states, 5,000 "
+        f"pairs, s | {kernel['before_s']:.2f} | {kernel['after_s']:.2f} | "
+        f"{kernel['before_s'] / kernel['after_s']:.2f}x | this script |\n\n"
+        "Not switchable, so not timed here: SARSA's tile cells computed once per state for "
+        "all three actions (they were computed once per action and again for the update), "
+        "and `np.clip` replaced by `minimum(maximum())` in the tile coder; both are inside "
+        "the SARSA \"before\" column already.\n\n")
+    out("## Look-ahead against the raw `mj_step` bound (after)\n\n"
         "| task | physics steps per decision | decision µs | decisions/s | raw mj_step µs "
-        "(same steps) | ratio | command |\n|---|---|---|---|---|---|---|\n"
-        f"| hill car, depth 1 | {hill['physics_steps_per_decision']} | "
-        f"{hill['decision_us']:.0f} | {hill['decisions_per_s']:.0f} | "
-        f"{hill['raw_mj_step_us']:.0f} | {hill['ratio_to_raw_mj_step']:.2f} | "
+        "(same steps) | ratio | utility µs | command |\n|---|---|---|---|---|---|---|---|\n"
+        f"| hill car, depth 1 | {h['physics_steps_per_decision']} | {h['decision_us']:.0f} | "
+        f"{h['decisions_per_s']:.0f} | {h['raw_mj_step_us']:.0f} | "
+        f"{h['ratio_to_raw_mj_step']:.2f} | {h['utility_us']:.0f} | "
         "`python benchmarks/lookahead.py` |\n"
-        f"| bicycle, depth 2 | {bike['physics_steps_per_decision']} | "
-        f"{bike['decision_us']:.0f} | {bike['decisions_per_s']:.0f} | "
-        f"{bike['raw_mj_step_us_same_steps']:.0f} | {bike['ratio_to_raw_mj_step']:.2f} | "
-        "`python benchmarks/bicycle_speed.py` |\n\n"
-        f"A 30,000-step bicycle episode with the default look-ahead: "
-        f"{bike['episode_s']:.1f} s on one core.\n\n"
-        "## Where the time of a bicycle episode goes (3,000 steps, cProfile, by own time)\n\n"
-        "```\n" + profile + "\n```\n\n"
-        "## Rankers (hill-car MSS, friction 0.01)\n\n"
+        f"| MuJoCo bicycle, depth 1, hold 5 | {b['physics_steps_per_decision']} | "
+        f"{b['decision_us']:.0f} | {b['decisions_per_s']:.0f} | "
+        f"{b['raw_mj_step_us_same_steps']:.0f} | {b['ratio_to_raw_mj_step']:.2f} | "
+        f"{b['utility_us']:.0f} | `python benchmarks/bicycle_speed.py` |\n\n"
+        f"The bicycle's bound alone is {b['raw_mj_step_us_same_steps'] / 1e6 * 30000:.0f} s "
+        "per 30,000 steps: with 125 physics steps of 2 ms per decision, no look-ahead "
+        "overhead cut reaches 15 s; only fewer physics steps would (a larger timestep, with "
+        "the fidelity check the timestep needs, or a shorter hold).\n\n")
+    out("## One sweep job per method (friction 0.01, seed 0; after)\n\n"
+        "| method | wall s |\n|---|---|\n"
+        + "".join(f"| {method} | {seconds:.1f} |\n" for method, seconds in jobs)
+        + "\nWhere the time goes, by own time (cProfile):\n\n"
+          "diva-iter (three exact-ranker fits on up to ~6,000 pairs):\n\n```\n"
+        + iteration_profile + "\n```\n\nsarsa (100 training episodes through dm_control's "
+          "`Environment.step`):\n\n```\n" + sarsa_profile + "\n```\n\n")
+    out("## A MuJoCo bicycle episode (3,000 steps, default look-ahead; after)\n\n```\n"
+        + bike_profile + "\n```\n\n")
+    out("## Rankers (hill-car MSS, friction 0.01)\n\n"
         "| ranker | constraints | fit s |\n|---|---|---|\n"
         + "".join(f"| {name} | {pairs:,} | {seconds:.2f} |\n" for name, pairs, seconds in fits)
         + "\nThe full scaling table (10^3 to 10^6 constraints, τ, policies): "
           "`docs/ranker_scaling.md` (`python benchmarks/ranker_scaling.py`).\n\n"
-        "## Oracle\n\n"
+          "## Oracle\n\n"
         f"Value iteration at friction 0.01 on 341 x 281 states: {oracle_s:.1f} s "
         f"({solved.iterations} iterations; transitions by `mujoco.rollout` over all cores). "
-        "Convergence and optimality ratios: `docs/oracle.md`.\n\n"
-        "## Wall time of the paper reproduction on this machine\n\n"
-        "| part | wall time | command |\n|---|---|---|\n"
-        "| friction sweep, 780 runs | 1,792 s (cores shared with other runs) | "
-        "`diva sweep friction --runs 20` |\n"
-        "| bicycle: paper's recipe + variant on both models, 100 runs each | 30 + 603 + 15 + "
-        "69 s (shared) | `python benchmarks/bicycle_results.py` (first table) |\n"
-        "| hill-car results, 7 frictions x 20 episodes | 15 s | "
-        "`python benchmarks/hill_car_results.py` |\n")
+        "Convergence and optimality ratios: `docs/oracle.md`.\n")
+    if table:
+        out("\n## `diva reproduce` from an empty store\n\n"
+            "Wall time per part of `diva reproduce --out <empty folder>` (the full protocol, "
+            "both cores):\n\n" + table)
 
 
 if __name__ == "__main__":
