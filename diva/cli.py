@@ -171,6 +171,17 @@ def _given(args, config_class, skip: tuple[str, ...] = ()) -> dict:
             if field.name not in skip and getattr(args, field.name) is not None}
 
 
+def _add_backend_options(parser) -> None:
+    """Where the runs of a store-backed command go (sweep, reproduce), and --json."""
+    parser.add_argument("--backend", choices=("local", "ray"), default="local",
+                        help="local worker processes, or Ray tasks")
+    parser.add_argument("--address", help="Ray cluster address host:port, with --backend ray "
+                                          "(default: start a local Ray instance)")
+    parser.add_argument("--jobs", type=_n_jobs, default=-1,
+                        help="parallel runs (default -1: all cores)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The `diva` argument parser: every command, with its defaults in ``--help``."""
     from diva.study.bicycle import MODELS, BicycleConfig
@@ -229,17 +240,11 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--frictions", default="0:0.03:0.0025",
                        help="start:stop:step (stop included) or a comma list, in [0, 0.05]")
     sweep.add_argument("--methods", default="diva,diva-mf,sarsa",
-                       help="comma list of diva, diva-mf, sarsa")
+                       help="comma list of diva, diva-mf, diva-iter, sarsa")
     sweep.add_argument("--sarsa-episodes", type=_int_at_least(1, MAX_RUNS), default=100,
                        help="SARSA training budget in episodes (default 100)")
     sweep.add_argument("--db", default="diva-sweeps.sqlite", help="results database")
-    sweep.add_argument("--backend", choices=("local", "ray"), default="local",
-                       help="local worker processes, or Ray tasks")
-    sweep.add_argument("--address", help="Ray cluster address host:port, with --backend ray "
-                                          "(default: start a local Ray instance)")
-    sweep.add_argument("--jobs", type=_n_jobs, default=-1,
-                       help="parallel runs (-1: all cores)")
-    sweep.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_backend_options(sweep)
 
     oracle = commands.add_parser(
         "oracle", help="the hill car's optimum by value iteration on the MuJoCo model")
@@ -266,13 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
                            help="2 frictions, 1 run per point, short bicycle episodes")
     reproduce.add_argument("--out", default="docs", help="output folder (default docs)")
     reproduce.add_argument("--db", help="results database (default OUT/results.sqlite)")
-    reproduce.add_argument("--backend", choices=("local", "ray"), default="local",
-                           help="local worker processes, or Ray tasks")
-    reproduce.add_argument("--address", help="Ray cluster address host:port, with --backend "
-                                              "ray (default: start a local Ray instance)")
-    reproduce.add_argument("--jobs", type=_n_jobs, default=-1,
-                           help="parallel runs (default -1: all cores)")
-    reproduce.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_backend_options(reproduce)
 
     report = commands.add_parser("report", help="figures and tables from a sweep database")
     report.add_argument("--db", default="diva-sweeps.sqlite", help="results database")

@@ -154,9 +154,6 @@ def bicycle_table(db, jobs: list[BicycleJob], runs: int) -> str:
     return "".join(lines)
 
 
-PARTS = ("fig1", "sweep", "report", "bicycle")
-
-
 def reproduce(out="docs", db=None, quick: bool = False, n_jobs: int = -1,
               backend: str = "local", address: str | None = None,
               progress: bool = False, echo: Callable[[str], None] | None = None) -> dict:
