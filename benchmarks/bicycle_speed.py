@@ -1,6 +1,6 @@
 """Speed of the default bicycle look-ahead on the MuJoCo model (one core).
 
-    python benchmarks/bicycle_speed.py [--steps 30000] [--plain]
+    python benchmarks/bicycle_speed.py [--steps 30000] [--plain] [--timestep DT]
 
 The MuJoCo default (`default_variant("mujoco")`, its utility learned on run seed 0):
 depth 1, each of the 5 actions held 5 control steps = 125 physics steps per decision.
@@ -8,8 +8,9 @@ Runs `--steps` control steps, each a greedy decision plus the real step; a fall 
 the episode, so the count is exact whatever the utility. The bound is the raw `mj_step`
 time of the same physics steps from the same states; the utility's share is its scoring
 of the decisions' leaves. `--plain`: the Python tree walk instead of the leaves batched in
-one `mujoco.rollout` call (the same decisions, tests/test_speed.py). Prints one JSON
-object.
+one `mujoco.rollout` call (the same decisions, tests/test_speed.py). `--timestep`: the
+physics timestep instead of the model's 2 ms (fewer physics steps per decision; its
+fidelity: benchmarks/bicycle_timestep.py). Prints one JSON object.
 """
 
 import argparse
@@ -21,6 +22,7 @@ import mujoco
 import numpy as np
 
 import diva
+from diva import tasks
 from diva.study.bicycle import MAX_STEPS, default_variant, learn
 
 
@@ -28,10 +30,14 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=30000)
     parser.add_argument("--plain", action="store_true", help="the tree walk, not batched")
+    parser.add_argument("--timestep", type=float, help="physics timestep (s)")
     args = parser.parse_args()
     config = default_variant("mujoco", steps=MAX_STEPS)  # no time limit: falls reset
-    learned = learn(config, 0)
+    learned = learn(config, 0)  # the utility is learned at the model's own timestep
     env = learned.env
+    if args.timestep is not None:
+        env = tasks.load("bicycle", "balance", {"random": 0, "timestep": args.timestep,
+                                                "time_limit": MAX_STEPS * 0.01})
     policy = diva.GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold,
                                batched=not args.plain)
     _, controls = diva.action_table(env)
@@ -79,7 +85,9 @@ def main():
     bound = (raw - restore) / count
     print(json.dumps({
         "benchmark": "bicycle (MuJoCo) default look-ahead: depth 1, hold 5, 5 actions",
-        "command": "python benchmarks/bicycle_speed.py" + (" --plain" if args.plain else ""),
+        "command": "python benchmarks/bicycle_speed.py" + (" --plain" if args.plain else "")
+                   + (f" --timestep {args.timestep:g}" if args.timestep else ""),
+        "timestep_s": float(env.physics.model.opt.timestep),
         "path": "tree walk" if args.plain else "batched rollout",
         "machine": f"{platform.machine()}, CPython {platform.python_version()}, "
                    f"mujoco {mujoco.__version__}",

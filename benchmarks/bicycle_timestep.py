@@ -11,7 +11,9 @@ timestep, so only the physics differs. Per timestep:
 - the same action sequence: the 2 ms episode's first 3 s of actions (and its noise, same
   seed) replayed open loop, tilt and handlebar apart from the 2 ms trajectory;
 - a closed-loop episode of `--seconds` (seed 0): balanced or not, the deepest tyre
-  penetration, the largest sideways slip of the rear contact, wall time on one core.
+  penetration, the largest sideways slip of the rear contact.
+The speed of each timestep is measured by `benchmarks/bicycle_speed.py --timestep`
+(docs/PERFORMANCE.md).
 """
 
 import argparse
@@ -120,11 +122,10 @@ def main():
             f"{apart[one_s, 1]:.2e} / {apart[n - 1, 1]:.2e} | "
             f"{apart[one_s, 0]:.2e} / {apart[n - 1, 0]:.2e} | "
             f"{'yes' if run['balanced'] else 'no'} ({len(run['actions']):,} steps) | "
-            f"{run['penetration'] * 1000:.2f} | {run['slip'] * 1000:.1f} | "
-            f"{run['wall_s']:.1f} |\n")
+            f"{run['penetration'] * 1000:.2f} | {run['slip'] * 1000:.1f} |\n")
     print("# Bicycle: larger physics timesteps\n")
     print(f"Made by `python benchmarks/bicycle_timestep.py --timesteps {args.timesteps} "
-          f"--seconds {args.seconds:g}` on {platform.machine()}, one core per episode, "
+          f"--seconds {args.seconds:g}` on {platform.machine()}, "
           f"mujoco {mujoco.__version__}. One utility (the MuJoCo default variant's, run "
           "seed 0, learned at 2 ms) plans at every timestep; the model's timestep is "
           "2 ms. Leaves: from 200 states of the 2 ms episode, every action held 5 control "
@@ -134,11 +135,12 @@ def main():
           "from the 2 ms trajectory after 1 s / at the end (the upright bicycle is unstable "
           "open loop, so any difference grows). Episode: closed loop for "
           f"{args.seconds:g} s from upright (seed 0): deepest tyre penetration and largest "
-          "sideways slip of the rear contact over the episode.\n")
+          "sideways slip of the rear contact over the episode. Speed at each timestep: "
+          "`docs/PERFORMANCE.md`.\n")
     print("| timestep | physics steps per control step | leaf tilt error (rad) | "
           "leaf handlebar error (rad) | greedy action differs | replay tilt apart (rad) | "
-          "replay handlebar apart (rad) | balanced | penetration (mm) | slip (mm/s) | "
-          "episode wall s |\n|---|---|---|---|---|---|---|---|---|---|---|")
+          "replay handlebar apart (rad) | balanced | penetration (mm) | slip (mm/s) |\n"
+          "|---|---|---|---|---|---|---|---|---|---|")
     print("".join(rows), end="")
 
 

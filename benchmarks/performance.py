@@ -4,12 +4,12 @@
 
 Runs, on an otherwise idle machine: benchmarks/lookahead.py and benchmarks/bicycle_speed.py
 with and without `--plain` (the tree walk against the batched `mujoco.rollout` leaves;
-30,000 bicycle steps each), SARSA(λ)'s 100 training episodes with and without the tile
-cache, the ranking SVM's kernel and pair gram with temporaries and in place, one sweep
-job per method, profiles of a bicycle episode and of the two slowest sweep jobs, one
-oracle solve and the ranker fits. `--reproduce-summary` takes the `reproduce.md` of a
-`diva reproduce` run from an empty store, for the wall-time goal. About 8 minutes on a
-2-core machine.
+30,000 bicycle steps each), bicycle_speed.py at 5 and 10 ms timesteps, SARSA(λ)'s 100
+training episodes with and without the tile cache, the ranking SVM's kernel and pair gram
+with temporaries and in place, one sweep job per method, profiles of a bicycle episode and
+of the two slowest sweep jobs, one oracle solve and the ranker fits. `--reproduce-summary`
+takes the `reproduce.md` of a `diva reproduce` run from an empty store, for the wall-time
+goal. About 10 minutes on a 2-core machine.
 """
 
 import argparse
@@ -169,6 +169,7 @@ def main():
             for plain in (True, False)}
     bike = {plain: run_json("bicycle_speed.py", *(["--plain"] if plain else []))
             for plain in (True, False)}
+    coarse = {dt: run_json("bicycle_speed.py", "--timestep", str(dt)) for dt in (0.005, 0.01)}
     sarsa = sarsa_timing()
     kernel = kernel_timing()
     jobs, iteration_profile, sarsa_profile = sweep_jobs()
@@ -241,6 +242,17 @@ def main():
         "per 30,000 steps: with 125 physics steps of 2 ms per decision, no look-ahead "
         "overhead cut reaches 15 s; only fewer physics steps would (a larger timestep, with "
         "the fidelity check the timestep needs, or a shorter hold).\n\n")
+    out("## Larger physics timesteps on the MuJoCo bicycle (not the default)\n\n"
+        "The same utility and look-ahead with the model's 2 ms timestep replaced (the "
+        "utility learned at 2 ms); what a larger timestep changes in the physics: "
+        "`docs/bicycle_timestep.md` (`python benchmarks/bicycle_timestep.py`).\n\n"
+        "| timestep | physics steps per decision | decision µs | 30,000-step episode s | "
+        "command |\n|---|---|---|---|---|\n"
+        f"| 2 ms (default) | {b['physics_steps_per_decision']} | {b['decision_us']:.0f} | "
+        f"{b['episode_s']:.1f} | `python benchmarks/bicycle_speed.py` |\n"
+        + "".join(f"| {dt * 1000:g} ms | {r['physics_steps_per_decision']} | "
+                  f"{r['decision_us']:.0f} | {r['episode_s']:.1f} | `{r['command']}` |\n"
+                  for dt, r in coarse.items()) + "\n")
     out("## One sweep job per method (friction 0.01, seed 0; after)\n\n"
         "| method | wall s |\n|---|---|\n"
         + "".join(f"| {method} | {seconds:.1f} |\n" for method, seconds in jobs)
