@@ -175,22 +175,23 @@ class MuJoCoSimulator:
             controls[:, :, :model.nu] = self.controls[:, None, :]  # ctrl comes first
             self._rollout = (steps, rollout.Rollout(nthread=0), [mujoco.MjData(model)],
                              [model] * n, np.empty((n, size)), np.empty((n, model.nv)),
-                             controls, np.empty((n, steps, size)), self.new_buffer())
-        _, runner, scratch, models, start, warm, controls, out, root = self._rollout
+                             controls, np.empty(control_size), np.empty((n, steps, size)),
+                             self.new_buffer())
+        _, runner, scratch, models, start, warm, controls, applied, out, root = self._rollout
         mujoco.mj_getState(model, data, start[0], _ROLLOUT_STATE)
         start[1:] = start[0]
         warm[:] = data.qacc_warmstart
-        if model.nu < controls.shape[2]:  # the applied forces of now, held as in `step`
-            applied = np.empty(controls.shape[2])
-            mujoco.mj_getState(model, data, applied, _ROLLOUT_CONTROL)
-            controls[:, :, model.nu:] = applied[model.nu:]
-        counts = tuple(scratch[0].warning[kind].number for kind in _INSTABILITY)
+        mujoco.mj_getState(model, data, applied, _ROLLOUT_CONTROL)
+        controls[:, :, model.nu:] = applied[model.nu:]  # the applied forces, held as in `step`
+        t0 = float(start[0, 0])
+        if t0 < self._dt:
+            counts = self._counts(scratch[0])
         runner.rollout(models, scratch, start, controls, control_spec=_ROLLOUT_CONTROL,
                        skip_checks=True, nstep=steps, initial_warmstart=warm, state=out)
-        # As in `_advance`: an unstable leaf is reset by MuJoCo (its time jumps back).
-        elapsed = out[:, -1, 0] - start[:, 0]
-        if (np.abs(elapsed - steps * self._dt) > 0.5 * self._dt).any() or counts != tuple(
-                scratch[0].warning[kind].number for kind in _INSTABILITY):
+        # As in `_advance`: an unstable leaf is reset by MuJoCo, so its time falls behind;
+        # from t < dt that would not show, so the warning counters are read there.
+        if (float(out[:, -1, 0].min()) < t0 + (steps - 0.5) * self._dt
+                or (t0 < self._dt and counts != self._counts(scratch[0]))):
             raise PhysicsDivergenceError(
                 "MuJoCo reported an unstable simulation in the look-ahead and reset the data")
         final = out[:, -1]  # (time, qpos, qvel, act, ...) of each leaf
@@ -212,6 +213,10 @@ class MuJoCoSimulator:
             leaves[action] = state
         self.restore(root)
         return leaves
+
+    @staticmethod
+    def _counts(data) -> tuple[int, ...]:
+        return tuple(data.warning[kind].number for kind in _INSTABILITY)
 
     def _advance(self, n: int) -> None:
         data = self._data

@@ -222,7 +222,10 @@ class ReachTop(base.Task):
 
     def state_vectors(self, physics, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """`state_vector` of each row of qpos/qvel."""
-        return np.stack([qpos[:, 0], qvel[:, 0]], axis=1)
+        out = np.empty((len(qpos), 2))
+        out[:, 0] = qpos[:, 0]
+        out[:, 1] = qvel[:, 0]
+        return out
 
     def observation_spec(self, physics):
         """Bounded specs (the state bounds), so that wrappers (e.g. shimmy's gymnasium
