@@ -319,11 +319,8 @@ def _check_backend(args) -> None:
 
 def _reproduce(args) -> int:
     from diva.study.reproduce import reproduce
-    from diva.study.sweep import check_reachable
 
     _check_backend(args)
-    if args.backend == "ray" and args.address:
-        check_reachable(args.address)
     result = reproduce(args.out, args.db, quick=args.quick, n_jobs=args.jobs,
                        backend=args.backend, address=args.address, progress=not args.json,
                        echo=lambda line: print(f"diva: {line}", file=sys.stderr))

@@ -142,15 +142,9 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
     path = Path(db)
     store = ResultStore(path, readonly=True)
     try:
-        rows = store.rows(sweep, keys=jobs is not None)
+        rows = store.rows(sweep) if jobs is None else store.job_rows(jobs, sweep)
     finally:
         store.close()
-    if jobs is not None:
-        wanted = {(job.config_hash(), job.seed) for job in jobs}
-        rows = [row for row in rows if (row.pop("config_hash"), row["seed"]) in wanted]
-        if len(rows) != len(wanted):
-            raise InvalidInputError(f"the database {str(path)!r} lacks "
-                                    f"{len(wanted) - len(rows)} runs of the sweep")
     if not rows:
         raise InvalidInputError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
     stats = sweep_statistics(rows)

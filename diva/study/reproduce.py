@@ -12,8 +12,6 @@ results are bit-identical by seed, whichever run wrote them.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import os
 import platform
 import time
@@ -23,10 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from diva.checks import check_output_folder
-from diva.errors import InvalidInputError
 from diva.study.sweep import (
     METHODS,
     ResultStore,
+    check_reachable,
+    config_hash,
     friction_jobs,
     parse_frictions,
     run_sweep,
@@ -96,9 +95,8 @@ class BicycleJob:
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
 
     def config_hash(self) -> str:
-        """The store's key with the seed (as `Job.config_hash`)."""
-        text = json.dumps(self.config(), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """The store's key, with the seed (as `Job.config_hash`)."""
+        return config_hash(self.config())
 
     def command(self, runs: int) -> str:
         """The `diva bicycle` command that runs the row."""
@@ -132,23 +130,20 @@ def bicycle_table(db, jobs: list[BicycleJob], runs: int) -> str:
     """The bicycle table (markdown) from the stored runs of `jobs`."""
     store = ResultStore(db, readonly=True)
     try:
-        rows = {(r["config_hash"], r["seed"]): r for r in store.rows(BICYCLE_SWEEP, keys=True)}
+        rows = store.job_rows(jobs, BICYCLE_SWEEP)
     finally:
         store.close()
     lines = ["| row | command | balanced | median steps | label truthfulness |\n",
              "|---|---|---|---|---|\n"]
     for model, recipe, method in BICYCLE_ROWS:
-        mine = [j for j in jobs if (j.model, j.recipe, j.method) == (model, recipe, method)]
-        found = [rows[(j.config_hash(), j.seed)] for j in mine
-                 if (j.config_hash(), j.seed) in rows]
-        if len(found) != len(mine):
-            raise InvalidInputError(f"the store lacks {len(mine) - len(found)} runs of the "
-                                    f"bicycle row {model}/{recipe}/{method}")
+        mine = [(job, row) for job, row in zip(jobs, rows, strict=True)
+                if (job.model, job.recipe, job.method) == (model, recipe, method)]
+        found = [row for _, row in mine]
         steps = [r["steps"] for r in found]
         truth = np.mean([r["metrics"]["label_truthfulness"] for r in found])
         name = {"paper": "the paper's recipe", "diva": "this project's variant"}[recipe]
         name += ", model-free" if method == "diva-mf" else ""
-        lines.append(f"| {model}, {name} | `{mine[0].command(runs)}` | "
+        lines.append(f"| {model}, {name} | `{mine[0][0].command(runs)}` | "
                      f"{sum(r['success'] for r in found)}/{len(found)} | "
                      f"{np.median(steps):g} | {truth:.2f} |\n")
     return "".join(lines)
@@ -166,6 +161,8 @@ def reproduce(out="docs", db=None, quick: bool = False, n_jobs: int = -1,
     out = Path(out)
     db = Path(db) if db is not None else out / "results.sqlite"
     check_output_folder("--out", out)
+    if backend == "ray" and address:
+        check_reachable(address)  # before Fig. 1: run_sweep would check it only then
     ResultStore(db).close()  # a bad database is refused before any work
     figures = out / "figures"
     echo = echo or (lambda line: None)

@@ -54,6 +54,12 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 
+def config_hash(config: dict) -> str:
+    """The first 16 hex digits of the SHA-256 of a run's configuration (sorted JSON)."""
+    text = json.dumps(config, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 @dataclasses.dataclass(frozen=True)
 class Job:
     """One run of a sweep."""
@@ -85,9 +91,8 @@ class Job:
                 "friction": self.friction}
 
     def config_hash(self) -> str:
-        """The first 16 hex digits of the SHA-256 of `config` (the store's key, with the seed)."""
-        text = json.dumps(self.config(), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """The store's key, with the seed (`config_hash` of `config`)."""
+        return config_hash(self.config())
 
     def run(self) -> dict:
         """Runs the job (`run_job`). Any job with `method`, `friction`, `seed`, `config`,
@@ -351,6 +356,18 @@ class ResultStore:
                 row["config_hash"] = key
             rows.append(row)
         return rows
+
+    def job_rows(self, jobs, sweep: str) -> list[dict]:
+        """The stored row of each job of `sweep`, in the jobs' order (without its key);
+        raises `InvalidInputError` if any is missing."""
+        stored = {(row.pop("config_hash"), row["seed"]): row
+                  for row in self.rows(sweep, keys=True)}
+        found = [stored.get((job.config_hash(), job.seed)) for job in jobs]
+        missing = sum(row is None for row in found)
+        if missing:
+            raise InvalidInputError(f"the database {str(self.path)!r} lacks {missing} of the "
+                                    f"{len(found)} runs of sweep {sweep!r}")
+        return found
 
 
 def _local(jobs: list[Job], n_jobs: int) -> Iterator[tuple[Job, dict]]:
