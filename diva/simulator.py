@@ -113,7 +113,7 @@ class MuJoCoSimulator:
         # derived quantities of the current state; recompute them after a restore.
         self._forward_on_restore = bool(getattr(physics, "legacy_step", True))
         self._dt = float(physics.model.opt.timestep)
-        self._warnings = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
+        self._warnings = self._counts(self._data)
         self._rollout = None  # built by the first `held_leaves`
 
     @property
@@ -216,6 +216,7 @@ class MuJoCoSimulator:
 
     @staticmethod
     def _counts(data) -> tuple[int, ...]:
+        """MuJoCo's instability warning counters of `data`."""
         return tuple(data.warning[kind].number for kind in _INSTABILITY)
 
     def _advance(self, n: int) -> None:
@@ -229,7 +230,7 @@ class MuJoCoSimulator:
             self._check_warnings()
 
     def _check_warnings(self) -> None:
-        counts = tuple(self._data.warning[kind].number for kind in _INSTABILITY)
+        counts = self._counts(self._data)
         if counts != self._warnings:
             self._warnings = counts
             raise PhysicsDivergenceError(
