@@ -8,6 +8,7 @@ Needs the ``docs`` extra (``pip install -e ".[docs]"``).
 """
 
 import importlib
+import importlib.util
 import pkgutil
 import sys
 from pathlib import Path
@@ -47,6 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     from diva.errors import InvalidInputError
 
     args = sys.argv[1:] if argv is None else argv
+    if importlib.util.find_spec("pdoc") is None:
+        print("diva.apidoc: error: pdoc is not installed; install the docs extra: "
+              "pip install 'diva-rl[docs]' (or pip install -e \".[docs]\" in a clone)",
+              file=sys.stderr)
+        return 2
     if len(args) > 1:
         print("diva.apidoc: error: at most one argument, the output folder", file=sys.stderr)
         return 2

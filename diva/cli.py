@@ -10,6 +10,7 @@ import signal
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -98,7 +99,8 @@ def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = 
     parser.add_argument("--json", action="store_true",
                         help="print exactly one JSON object on stdout")
     parser.add_argument("--rrd", default=rrd_default, metavar="PATH",
-                        help="write a rerun recording (.rrd) of the run"
+                        help="write a rerun recording (.rrd) of the run, after the result "
+                             "is printed"
                              + (f" (default {rrd_default})" if rrd_default else
                                 " (default: none)"))
     if rrd_default:
@@ -417,14 +419,17 @@ def _bicycle(args) -> int:
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
                       progress=not args.json)
     result["config"]["recipe"] = args.recipe
-    if args.rrd is not None:
+    _emit(result, args, lambda result: _print_bicycle(result, config))
+
+    def write():
         from diva.study.bicycle import record_run
 
-        result["recording"] = str(record_run(config, args.seed, args.rrd))
-    if args.json:
-        json.dump(result, sys.stdout)
-        sys.stdout.write("\n")
-        return 0
+        record_run(config, args.seed, args.rrd)
+
+    return _record(args, write)
+
+
+def _print_bicycle(result: dict, config) -> None:
     for episode in result["episodes"]:
         outcome = "balanced" if episode["success"] else "fell"
         chosen = ("" if "iterations" not in episode else
@@ -437,9 +442,6 @@ def _bicycle(args) -> int:
     print(f"balanced {s['balanced']} of {s['runs']} runs ({config.steps} steps), median "
           f"steps {s['median_steps']:g}, label truthfulness {s['label_truthfulness']:.2f}, "
           f"wall {s['wall_s']:.1f} s")
-    if "recording" in result:
-        print(f"rerun recording of run seed {args.seed}: {result['recording']}")
-    return 0
 
 
 def _suite(args) -> int:
@@ -453,14 +455,17 @@ def _suite(args) -> int:
     print(f"diva: suite {config.domain}/{config.task}, {config.method}, {config.episodes} "
           "episodes ...", file=sys.stderr)
     result, artifacts = suite_run(config, progress=not args.json, record=args.rrd is not None)
-    if args.rrd is not None:
+    _emit(result, args, lambda result: _print_suite(result, config))
+
+    def write():
         from diva.viz.recording import record_suite
 
-        result["recording"] = str(record_suite(args.rrd, result, artifacts).resolve())
-    if args.json:
-        json.dump(result, sys.stdout)
-        sys.stdout.write("\n")
-        return 0
+        record_suite(args.rrd, result, artifacts)
+
+    return _record(args, write)
+
+
+def _print_suite(result: dict, config) -> None:
     _print_iterations(result, "held-out mean steps to the event")
     for e in result["episodes"]:
         first = "never" if e["first_success"] is None else f"first at step {e['first_success']}"
@@ -471,8 +476,39 @@ def _suite(args) -> int:
           f"{s['sd_return']:.1f} over {s['episodes']} episodes; goal reached in {s['reached']}, "
           f"held at the end in {s['held']}; learning {result['timings']['learn_s']:.1f} s, "
           f"episodes {result['timings']['evaluate_s']:.1f} s")
-    if "recording" in result:
-        print(f"rerun recording: {result['recording']}")
+
+
+def _emit(result: dict, args, print_human) -> None:
+    """Prints the result: one JSON object with --json, else `print_human(result)`. With
+    --rrd, ``result["recording"]`` names the file that `_record` writes after this."""
+    if args.rrd is not None:
+        result["recording"] = str(Path(args.rrd).resolve())
+    if args.json:
+        json.dump(result, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print_human(result)
+    sys.stdout.flush()
+
+
+def _record(args, write) -> int:
+    """Writes the recording (`write()`) after the result was printed: a recording that
+    fails is one line on stderr and exit 1, with the result already out and no
+    half-written file at the path (the writers rename a finished temporary file)."""
+    if args.rrd is None:
+        return 0
+    print(f"diva: writing the rerun recording {args.rrd} ...", file=sys.stderr)
+    start = time.perf_counter()
+    try:
+        write()
+    except Exception as error:  # a side output: any failure of it is reported, not raised
+        print(f"diva: recording failed: {type(error).__name__}: {error}".splitlines()[0],
+              file=sys.stderr)
+        return 1
+    path = Path(args.rrd).resolve()
+    message = (f"rerun recording: {path} (open with `rerun {path}`; recording took "
+               f"{time.perf_counter() - start:.1f} s)")
+    print(message, file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
@@ -488,7 +524,7 @@ def _hill_car_config(args) -> HillCarConfig:
     return HillCarConfig(seed=args.seed, **_given(args, HillCarConfig, ("seed",)))
 
 
-def _print_human(result: dict, wall: float) -> None:
+def _print_hill_car(result: dict) -> None:
     config, summary = result["config"], result["summary"]
     kind = "model-based" if config["method"] == "diva" else "model-free"
     print(f"DIVA ({kind}) on {config['task']}, friction {config['friction']}: "
@@ -506,10 +542,7 @@ def _print_human(result: dict, wall: float) -> None:
     median_text = "n/a" if median is None else f"{median:g}"
     print(f"success {summary['success_rate']:.0%} of {summary['episodes']} episodes, "
           f"median steps to goal {median_text}; learning {result['timings']['learn_s']:.2f} s, "
-          f"total {wall:.1f} s")
-    if "recording" in result:
-        print(f"rerun recording: {result['recording']} (open with `rerun "
-              f"{result['recording']}`; recording took {result['timings']['recording_s']:.1f} s)")
+          f"total {result['timings']['wall_s']:.1f} s")
 
 
 def _run_hill_car(config: HillCarConfig, args) -> int:
@@ -521,20 +554,15 @@ def _run_hill_car(config: HillCarConfig, args) -> int:
           file=sys.stderr)
     result, artifacts = hill_car_run(config, progress=not args.json,
                                      record=args.rrd is not None)
-    if args.rrd is not None:
+    result["timings"]["wall_s"] = time.perf_counter() - start
+    _emit(result, args, _print_hill_car)
+
+    def write():
         from diva.viz.recording import record_hill_car
 
-        recorded = time.perf_counter()
-        result["recording"] = str(record_hill_car(args.rrd, result, artifacts).resolve())
-        result["timings"]["recording_s"] = time.perf_counter() - recorded
-    wall = time.perf_counter() - start
-    result["timings"]["wall_s"] = wall
-    if args.json:
-        json.dump(result, sys.stdout)
-        sys.stdout.write("\n")
-    else:
-        _print_human(result, wall)
-    return 0
+        record_hill_car(args.rrd, result, artifacts)
+
+    return _record(args, write)
 
 
 class _Terminated(KeyboardInterrupt):

@@ -25,6 +25,7 @@ except ImportError as error:  # pragma: no cover - the message is the point
         from error
 
 from diva import tasks
+from diva.errors import InvalidInputError
 from diva.tasks.bicycle import FALL_TILT
 from diva.tasks.randlov import HANDLEBAR_LIMIT, RandlovBicycle
 
@@ -43,11 +44,19 @@ class RandlovBicycleEnv(gymnasium.Env):
     Args:
       noise: half-width (m) of the uniform noise on the rider's displacement.
       max_steps: truncation after this many steps of 0.01 s (the paper's 30,000).
+      render_mode: gymnasium's argument; only ``None`` (the equations have no scene to
+        draw: ``diva/Bicycle-v0``, the MuJoCo model, is the one to render).
     """
 
     metadata = {"render_modes": ()}  # noqa: RUF012  (gymnasium's own attribute)
 
-    def __init__(self, noise: float = 0.02, max_steps: int = 30_000):
+    def __init__(self, noise: float = 0.02, max_steps: int = 30_000,
+                 render_mode: str | None = None):
+        if render_mode is not None:
+            raise InvalidInputError(
+                f"diva/RandlovBicycle-v0 renders nothing (render_modes: none), got "
+                f"render_mode={render_mode!r}; render diva/Bicycle-v0, the MuJoCo bicycle")
+        self.render_mode = render_mode
         self.noise = noise
         self.max_steps = int(max_steps)
         self.action_space = spaces.Discrete(5)

@@ -52,3 +52,16 @@ def test_a_bad_output_folder_gets_one_line_and_exit_2(tmp_path, capsys):
     assert main([str(tmp_path / "file.txt")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is a file, not a folder" in err
+
+
+def test_without_pdoc_one_line_names_the_docs_extra(monkeypatch, capsys):
+    import importlib.util
+
+    from diva.apidoc import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "pdoc" else real(name, *a))
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "diva-rl[docs]" in err

@@ -44,3 +44,12 @@ def test_randlov_bicycle_falls_under_constant_steering_and_is_seeded():
     rewards, terminated = run(0)
     assert terminated and rewards[-1] == -1.0 and sum(rewards) == -1.0
     assert run(0)[0] == rewards
+
+
+def test_randlov_bicycle_takes_render_mode_as_gymnasium_passes_it():
+    from diva.errors import InvalidInputError
+
+    env = gymnasium.make("diva/RandlovBicycle-v0", render_mode=None)
+    assert env.unwrapped.render_mode is None
+    with pytest.raises(InvalidInputError, match=r"renders nothing.*render_mode='rgb_array'"):
+        gymnasium.make("diva/RandlovBicycle-v0", render_mode="rgb_array")

@@ -146,3 +146,48 @@ def test_suite_recording_holds_states_and_the_utility_field(tmp_path):
     assert rows["/episode/0/hinge_angle"] == rows["/episode/0/hinge_velocity"] == 1002
     assert has_blueprint(path)
     assert rows["/world/pole"] == 1001  # the pole swinging in the 3D scene
+
+
+_SMALL_HILL_CAR = ("hill-car", "--episodes", "2", "--mss-length", "300", "--rank-pairs", "300")
+
+
+@pytest.mark.parametrize("as_json", [True, False])
+def test_a_failing_recording_costs_no_result(tmp_path, capsys, monkeypatch, as_json):
+    """The result is printed before the recording is written; the recording failing late
+    (after its first chunks are on disk) is one stderr line and exit 1, and leaves neither
+    a partial file nor a changed file at the path."""
+    import json
+
+    from diva import cli
+    from diva.viz import recording
+
+    def disk_full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(recording, "log_body_poses", disk_full)  # the hill car's last step
+    path = tmp_path / "run.rrd"
+    path.write_bytes(b"an earlier recording")
+    code = cli.main([*_SMALL_HILL_CAR, "--rrd", str(path), *(["--json"] if as_json else [])])
+    out, err = capsys.readouterr()
+    assert code == 1
+    failed = [line for line in err.splitlines() if "recording failed" in line]
+    assert failed == ["diva: recording failed: OSError: [Errno 28] No space left on device"]
+    if as_json:
+        result = json.loads(out)  # exactly the one object, printed before the recording
+        assert len(result["episodes"]) == 2 and result["summary"]["success_rate"] == 1.0
+    else:
+        assert "success 100% of 2 episodes" in out and "rerun recording:" not in out
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+    assert path.read_bytes() == b"an earlier recording"
+
+
+def test_a_recording_is_renamed_into_place_when_complete(tmp_path, capsys):
+    from diva import cli
+
+    path = tmp_path / "run.rrd"
+    assert cli.main([*_SMALL_HILL_CAR, "--rrd", str(path)]) == 0
+    out = capsys.readouterr().out
+    # The summary first, then the recording's line; nothing but the finished file is left.
+    assert out.index("success 100% of 2 episodes") < out.index(f"rerun recording: {path}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+    assert has_blueprint(path) and "/phase/utility" in entity_rows(path)

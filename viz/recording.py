@@ -26,6 +26,9 @@ Entities:
 from __future__ import annotations
 
 import json
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import mujoco
@@ -40,11 +43,25 @@ ACTION_RGB = {"backward": (31, 119, 180), "neutral": (44, 160, 44), "forward": (
 _SERIES_RGB = [tuple(int(255 * c) for c in colormaps["tab10"](k)[:3]) for k in range(10)]
 
 
-def _stream(path, app: str, blueprint: rrb.Blueprint) -> rr.RecordingStream:
-    recording = rr.RecordingStream(app, recording_id=f"{app}-{Path(path).stem}")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    recording.save(path, default_blueprint=blueprint)
-    return recording
+@contextmanager
+def _stream(path, app: str, blueprint: rrb.Blueprint) -> Iterator[rr.RecordingStream]:
+    """A recording written to a hidden temporary file beside `path`, renamed to `path` when
+    the block ends; if the block raises, the temporary file is removed and `path` is left
+    as it was, so a failed recording never leaves a half-written `.rrd`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    recording = rr.RecordingStream(app, recording_id=f"{app}-{path.stem}")
+    try:
+        recording.save(partial, default_blueprint=blueprint)
+        yield recording
+        recording.flush()
+        recording.disconnect()  # closes the file sink: every chunk is on disk
+        os.replace(partial, path)
+    finally:
+        if partial.exists():
+            recording.disconnect()
+            partial.unlink()
 
 
 def _growing() -> list:
@@ -73,8 +90,10 @@ def _blueprint(scene: str | None, phase: str | None, series: str,
 
 def _with_panels(layout) -> rrb.Blueprint:
     # The step timeline selected (not the wall-clock log time), side panels folded away.
-    return rrb.Blueprint(layout, rrb.TimePanel(timeline="step", expanded=True),
-                         rrb.BlueprintPanel(expanded=False), rrb.SelectionPanel(expanded=False))
+    # `state=` is the panel argument from rerun-sdk 0.41 on (`expanded=` is gone in 0.45).
+    return rrb.Blueprint(layout, rrb.TimePanel(timeline="step", state="expanded"),
+                         rrb.BlueprintPanel(state="collapsed"),
+                         rrb.SelectionPanel(state="collapsed"))
 
 
 def _text(recording, config: dict | None, summary: dict | None) -> None:
@@ -181,12 +200,18 @@ def poses_from_states(env, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
     """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
     artifacts."""
+    history = getattr(artifacts, "history", None)
+    blueprint = _blueprint("hill car", "utility, decisions, MSS, episodes", "/episode",
+                           iterations=len(history or ()))
+    with _stream(path, "diva_hill_car", blueprint) as recording:
+        _log_hill_car(recording, result, artifacts, grid_shape)
+    return Path(path)
+
+
+def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
     env, ranker = artifacts.env, artifacts.ranker
     names = list(env.task.actions)
     history = getattr(artifacts, "history", None)
-    recording = _stream(path, "diva_hill_car",
-                        _blueprint("hill car", "utility, decisions, MSS, episodes", "/episode",
-                                   iterations=len(history or ())))
     _text(recording, result["config"], result["summary"])
     model = env.physics.model.ptr
     log_model(recording, model)
@@ -234,7 +259,6 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
     if artifacts.episodes:
         log_body_poses(recording, model, *poses_from_states(env, artifacts.episodes[0]["states"]),
                        dt)
-    return Path(path)
 
 
 def _wrapped_strips(points: np.ndarray, states: np.ndarray, limit: float) -> list:
@@ -245,15 +269,23 @@ def _wrapped_strips(points: np.ndarray, states: np.ndarray, limit: float) -> lis
 
 def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
     """Writes the recording of a `diva.study.suite.suite_run(..., record=True)` result."""
-    from diva.actions import action_table
     from diva.hooks import hook
 
     env, ranker = artifacts.env, artifacts.ranker
     bounds = hook(env.task, "state_bounds")
     two_d = ranker is not None and bounds is not None and len(bounds()[0]) == 2
-    recording = _stream(path, "diva_suite", _blueprint(
-        result["config"]["suite_task"], "utility, MSS, episodes" if two_d else None,
-        "/episode"))
+    blueprint = _blueprint(result["config"]["suite_task"],
+                           "utility, MSS, episodes" if two_d else None, "/episode")
+    with _stream(path, "diva_suite", blueprint) as recording:
+        _log_suite(recording, result, artifacts, bounds if two_d else None, grid_shape)
+    return Path(path)
+
+
+def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
+    from diva.actions import action_table
+    from diva.hooks import hook
+
+    env, ranker = artifacts.env, artifacts.ranker
     _text(recording, result["config"], result["summary"])
     model = env.physics.model.ptr
     log_model(recording, model)
@@ -271,7 +303,7 @@ def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
                 colour)
     if episodes and hook(env.task, "set_state") is not None:
         log_body_poses(recording, model, *poses_from_states(env, episodes[0]["states"]), dt)
-    if two_d:
+    if bounds is not None:  # a 2-D state: the utility field
         # The task's bounds, widened to every state drawn on the field (spins exceed them).
         shown = np.concatenate([*artifacts.sequences, *(e["states"] for e in episodes)])
         low = np.minimum(bounds()[0], shown.min(axis=0))
@@ -285,7 +317,6 @@ def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
         for k, episode in enumerate(episodes):
             _trajectory(recording, f"phase/trajectory/{k}", grid.pixels(episode["states"]), dt,
                         _SERIES_RGB[k % 10])
-    return Path(path)
 
 
 _BICYCLE_STATES = ("handlebar", "tilt", "handlebar_rate", "tilt_rate")
@@ -296,23 +327,24 @@ def record_bicycle(path, env, poses: tuple[np.ndarray, np.ndarray], states: np.n
     """Writes a MuJoCo bicycle recording: every body's pose per step (`poses`: positions
     ``(T, nbody, 3)`` and quaternions ``(T, nbody, 4)`` as `bicycle_poses` returns them)
     over the model's geoms, the balance state and actions over time, and a utility slice."""
-    recording = _bicycle_stream(path, states, actions, env.control_timestep(), utility, config,
-                                scene=True)
-    model = env.physics.model.ptr
-    log_model(recording, model)
-    log_body_poses(recording, model, *poses, env.control_timestep())
+    with _stream(path, "diva_bicycle", _bicycle_blueprint(scene=True)) as recording:
+        _log_bicycle(recording, states, actions, env.control_timestep(), utility, config)
+        model = env.physics.model.ptr
+        log_model(recording, model)
+        log_body_poses(recording, model, *poses, env.control_timestep())
     return Path(path)
 
 
 def record_states(path, states: np.ndarray, actions: np.ndarray, dt: float, utility=None,
                   config: dict | None = None) -> Path:
     """A bicycle recording without 3D bodies (e.g. Randløv's analytic model)."""
-    _bicycle_stream(path, states, actions, dt, utility, config, scene=False)
+    with _stream(path, "diva_bicycle", _bicycle_blueprint(scene=False)) as recording:
+        _log_bicycle(recording, states, actions, dt, utility, config)
     return Path(path)
 
 
-def _bicycle_stream(path, states, actions, dt, utility, config, scene: bool):
-    blueprint = _with_panels(rrb.Horizontal(
+def _bicycle_blueprint(scene: bool) -> rrb.Blueprint:
+    return _with_panels(rrb.Horizontal(
         *([rrb.Spatial3DView(origin="/world", name="bicycle (camera follows the frame)",
                              eye_controls=rrb.EyeControls3D(
                                  position=(-3.0, -3.0, 2.0), look_target=(0.5, 0.0, 0.6),
@@ -321,7 +353,9 @@ def _bicycle_stream(path, states, actions, dt, utility, config, scene: bool):
         rrb.Vertical(rrb.TimeSeriesView(origin="/bicycle", name="balance state and action"),
                      rrb.Spatial2DView(origin="/bicycle/utility",
                                        name="U(tilt, tilt rate), handlebar at rest"))))
-    recording = _stream(path, "diva_bicycle", blueprint)
+
+
+def _log_bicycle(recording, states, actions, dt, utility, config) -> None:
     _text(recording, config, None)
     for k, name in enumerate(_BICYCLE_STATES):
         _series(recording, f"bicycle/{name}", states[:, k], dt, f"{name} (rad, rad/s)",
@@ -336,7 +370,6 @@ def _bicycle_stream(path, states, actions, dt, utility, config, scene: bool):
         states_grid[:, 1], states_grid[:, 3] = grid[:, 0], grid[:, 1]
         values = utility(states_grid).reshape(len(rates), len(tilts))
         _field(recording, values, ("tilt_rate", "tilt"), entity="bicycle/utility")
-    return recording
 
 
 def bicycle_poses(env, policy, steps: int, seed: int = 0):
