@@ -5,6 +5,7 @@ and how the default was chosen.
     python benchmarks/suite_study.py reversibility > docs/suite_reversibility.md
     python benchmarks/suite_study.py recipes       > docs/suite_recipes.md
     python benchmarks/suite_study.py selection     > docs/suite_selection.md
+    python benchmarks/suite_study.py table         > docs/suite_tasks.md
 
 Seed blocks: the default (`SuiteConfig`) was chosen on the pendulum with episode seeds
 0-9 (the `selection` part reruns that screen); `results` and `recipes` use seeds
@@ -25,7 +26,7 @@ from diva import tasks
 from diva.actions import action_table
 from diva.hooks import hook
 from diva.mss import murphy_sequences, neutral_action
-from diva.study.suite import SuiteConfig, suite_run
+from diva.study.suite import HAND_DOMAINS, SuiteConfig, suite_run
 from diva.tasks.suite import hanging_state
 
 SUITE_TASKS = (("pendulum", "swingup"), ("cartpole", "balance"), ("cartpole", "swingup"),
@@ -161,12 +162,59 @@ def selection() -> str:
             + _rows(configs) + _machine())
 
 
+# Every task of the any-task table: the adapted ones and those adapted from their model.
+TABLE_TASKS = (("pendulum", "swingup"), ("cartpole", "balance"), ("cartpole", "balance_sparse"),
+               ("cartpole", "swingup"), ("cartpole", "swingup_sparse"), ("acrobot", "swingup"),
+               ("acrobot", "swingup_sparse"), ("point_mass", "easy"), ("reacher", "easy"))
+
+
+def table() -> str:
+    """DIVA beside its yardsticks on every task of `TABLE_TASKS` (seeds 100-109)."""
+    configs = [SuiteConfig(domain=d, task=t, method=m, seed=100) for d, t in TABLE_TASKS
+               for m in ("diva", "random", "reward", "hand") if m != "hand" or d in HAND_DOMAINS]
+    done = {(c.domain, c.task, c.method): (c, r) for c, r, _ in
+            Parallel(n_jobs=-1)(delayed(_run)(c) for c in configs)}
+    lines = ["| task | DIVA return (mean ± sd) | reached / held | random | hand | "
+             "reward planner | DIVA ÷ reward planner | transitions DIVA used |",
+             "|---|---|---|---|---|---|---|---|"]
+    for d, t in TABLE_TASKS:
+        _, diva = done[(d, t, "diva")]
+        s = diva["summary"]
+
+        def mean(method, d=d, t=t):
+            return done[(d, t, method)][1]["summary"]["mean_return"] if (d, t, method) in done \
+                else None
+
+        reward = mean("reward")
+        ratio = "—" if not reward else f"{s['mean_return'] / reward:.2f}"
+        hand = "—" if mean("hand") is None else f"{mean('hand'):.0f}"
+        lines.append(f"| {d}/{t} | {s['mean_return']:.0f} ± {s['sd_return']:.0f} | "
+                     f"{s['reached']}/{s['held']} of {s['episodes']} | {mean('random'):.0f} | "
+                     f"{hand} | {reward:.0f} | {ratio} | {diva['transitions']:,} |")
+    return ("# DIVA on any dm_control suite task, beside its yardsticks\n\n"
+            "Made by `python benchmarks/suite_study.py table`. Every row runs `diva suite "
+            "DOMAIN TASK --seed 100` with the suite defaults (`SuiteConfig`: the neutral fall "
+            "and every other action held from the target, RankSVM γ 2, C 10 on 3,000 pairs, "
+            "depth 1, each action held 20 steps) and `--method random | reward | hand` on the "
+            "same physics, actions (3 per actuator, every combination) and starts: ten "
+            "episodes, seeds 100-109, return = the suite's own episode return. The tasks "
+            "without an adapter of their own (point_mass, reacher) get their hooks from the "
+            "model (`diva.tasks.generic`: joints, measured bounds, the episode's target "
+            "position for the reacher, the goal where the reward with zero controls is 1). "
+            "*Reward planner*: the same look-ahead with its leaves scored by the task's "
+            "reward at the leaf (controls at zero) instead of U. *Hand*: energy pumping + "
+            "LQR (pendulum, cartpole, acrobot only). Reached / held: the goal region entered "
+            "at some step / occupied at the last step. Transitions: the MSS's control "
+            "steps (the look-ahead's leaves are not counted).\n\n"
+            + "\n".join(lines) + "\n" + _machine())
+
+
 def _machine() -> str:
     return f"\nMachine: {platform.machine()}, Python {platform.python_version()}.\n"
 
 
 PARTS = {"results": results, "reversibility": reversibility, "recipes": recipes,
-         "selection": selection}
+         "selection": selection, "table": table}
 
 
 def main() -> None:

@@ -229,8 +229,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "neutral fall and every other action held) and runs the greedy "
                     "look-ahead from the suite's own starts; prints the suite's episode "
                     "return and whether the goal was reached and held (docs/suite.md).")
-    suite.add_argument("domain", help="suite domain: pendulum, cartpole or acrobot")
-    suite.add_argument("task", help="suite task, e.g. swingup or balance")
+    suite.add_argument("domain", nargs="?",
+                       help="any dm_control.suite domain, e.g. pendulum, cartpole, reacher")
+    suite.add_argument("task", nargs="?", help="a task of that domain, e.g. swingup or easy")
     _add_run_options(suite)
     _add_config_flags(suite, SuiteConfig, {"suite": SuiteConfig()}, skip=_SUITE_FIXED)
 
@@ -447,12 +448,19 @@ def _print_bicycle(result: dict, config) -> None:
 def _suite(args) -> int:
     from diva.study.suite import SuiteConfig, suite_run
 
-    config = SuiteConfig(domain=args.domain, task=args.task, seed=args.seed,
-                         **_given(args, SuiteConfig, _SUITE_FIXED))
+    if bool(args.env) == (args.domain is not None):
+        raise InvalidInputError("give a suite DOMAIN TASK, or --env module:function, "
+                                "not both and not neither")
+    if args.domain is not None and args.task is None:
+        raise InvalidInputError(f"give the task of suite domain {args.domain!r} too")
+    if args.env and os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())  # the user's module, found as `python -m` finds it
+    names = {} if args.env else {"domain": args.domain, "task": args.task}
+    config = SuiteConfig(seed=args.seed, **names, **_given(args, SuiteConfig, _SUITE_FIXED))
     config.validate()
     if args.rrd is not None:
         check_output_file("--rrd", args.rrd)
-    print(f"diva: suite {config.domain}/{config.task}, {config.method}, {config.episodes} "
+    print(f"diva: suite {config.name}, {config.method}, {config.episodes} "
           "episodes ...", file=sys.stderr)
     result, artifacts = suite_run(config, progress=not args.json, record=args.rrd is not None)
     _emit(result, args, lambda result: _print_suite(result, config))
@@ -472,7 +480,7 @@ def _print_suite(result: dict, config) -> None:
         print(f"  episode seed {e['seed']:>3}: return {e['return']:7.1f}, goal {first}, "
               f"{'held at the end' if e['success'] else 'not held at the end'}")
     s = result["summary"]
-    print(f"{config.domain}/{config.task} ({config.method}): return {s['mean_return']:.1f} ± "
+    print(f"{config.name} ({config.method}): return {s['mean_return']:.1f} ± "
           f"{s['sd_return']:.1f} over {s['episodes']} episodes; goal reached in {s['reached']}, "
           f"held at the end in {s['held']}; learning {result['timings']['learn_s']:.1f} s, "
           f"episodes {result['timings']['evaluate_s']:.1f} s")

@@ -47,9 +47,12 @@ class TaskHooks(Protocol):
     def success(self, physics) -> bool:
         """Whether the episode met the task's goal."""
 
+    def goal_state(self, physics, rng: np.random.Generator) -> np.ndarray:
+        """A random state inside the success region (for MSS from the goal)."""
+
 
 HOOKS = ("actions", "target_state", "state_names", "symmetry", "state_vector",
-         "state_vectors", "set_state", "random_state", "state_bounds", "success")
+         "state_vectors", "set_state", "random_state", "state_bounds", "success", "goal_state")
 
 
 _ADAPTER_FACTORIES: dict[type, Callable] = {}
@@ -62,20 +65,28 @@ def register_adapter(task_type: type, factory: Callable) -> None:
     _ADAPTER_FACTORIES[task_type] = factory
 
 
+def attach_adapter(task, built) -> None:
+    """Makes `built` the adapter of this one task instance (held weakly by the task, as
+    the adapters of `register_adapter`); e.g. `diva.tasks.adapt`'s model adapter."""
+    _ADAPTERS[task] = built
+
+
 def adapter(task):
-    """The adapter of `task` (built once per task), or None if its class has none."""
-    factory = _ADAPTER_FACTORIES.get(type(task))
-    if factory is None:
-        return None
+    """The adapter of `task`: one attached to it, else one built once by the factory
+    registered for its class; None if it has neither."""
     try:
         return _ADAPTERS[task]
     except (KeyError, TypeError):
-        built = factory(task)
-        try:
-            _ADAPTERS[task] = built
-        except TypeError:  # not weak-referenceable: built on every look-up
-            pass
-        return built
+        pass
+    factory = _ADAPTER_FACTORIES.get(type(task))
+    if factory is None:
+        return None
+    built = factory(task)
+    try:
+        _ADAPTERS[task] = built
+    except TypeError:  # not weak-referenceable: built on every look-up
+        pass
+    return built
 
 
 def hook(task, name: str, needed_for: str | None = None):

@@ -18,7 +18,7 @@ from diva.errors import InvalidInputError
 from diva.hooks import hook
 from diva.simulator import MuJoCoSimulator, preserved
 
-STARTS = ("target", "near_target", "random", "reset")
+STARTS = ("target", "near_target", "goal", "random", "reset")
 MAX_MSS_STATES = 1_000_000  # states in one call (a 4-D state: 32 MB)
 
 
@@ -47,6 +47,8 @@ def set_start(env, start, rng: np.random.Generator, perturbation: float = 0.01) 
             return
         if start == "random":
             state = hook(task, "random_state", needed_for="start='random'")(rng)
+        elif start == "goal":
+            state = hook(task, "goal_state", needed_for="start='goal'")(physics, rng)
         else:
             state = np.array(hook(task, "target_state", needed_for=f"start={start!r}"),
                              dtype=float)
@@ -65,7 +67,8 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
                      start="target", seed: int | np.random.Generator | None = 0,
                      stride: int = 1, stop_on_termination: bool = False,
                      simulator: MuJoCoSimulator | None = None,
-                     perturbation: float = 0.01) -> list[np.ndarray]:
+                     perturbation: float = 0.01,
+                     stop_when: Callable | None = None) -> list[np.ndarray]:
     """Generates `n` Murphy State Sequences on `env`'s physics.
 
     The actions go through the task's `before_step` (so task noise, e.g. the bicycle's
@@ -79,6 +82,7 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
         ``"neutral"`` is the task's action of that name or else the all-zero control.
       start: ``"target"`` (the task's `target_state`), ``"near_target"`` (it plus
         Gaussian noise of standard deviation `perturbation` per component),
+        ``"goal"`` (a random state in the goal region, the task's `goal_state`),
         ``"random"`` (the task's `random_state(rng)`), ``"reset"`` (the environment's
         own reset), a state vector, or a callable ``rng -> state vector``. A state is
         set by the task's `set_state`; a task without one takes dm_control's physics
@@ -90,6 +94,9 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
       simulator: the environment's simulator, built with ``through_task=True``, if the
         caller already has one (else one is built here).
       perturbation: noise of the ``"near_target"`` start, in state units.
+      stop_when: ``physics -> bool``, e.g. "outside the success region": a sequence ends
+        at the first state where it holds (that state kept), with the kinematics brought
+        up to date (`physics.forward()`) before each test.
 
     Returns:
       A list of ``(length, d)`` arrays of state vectors, earlier = better. The
@@ -101,9 +108,14 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
     rng = np.random.default_rng(seed)  # passes a Generator through
     sim = MuJoCoSimulator.from_env(env, through_task=True) if simulator is None else simulator
     terminated = None
-    if stop_on_termination:
+    if stop_on_termination or stop_when is not None:
         def terminated():
-            return env.task.get_termination(env.physics) is not None
+            if stop_on_termination and env.task.get_termination(env.physics) is not None:
+                return True
+            if stop_when is None:
+                return False
+            env.physics.forward()  # after a raw mj_step the kinematics are one step old
+            return bool(stop_when(env.physics))
     with preserved(sim):
         return simulate_sequences(sim, lambda rng: set_start(env, start, rng, perturbation),
                                   n, length, action, rng, stride=stride,

@@ -1,11 +1,18 @@
 """dm_control domains of diva-rl and their registry, mirroring `dm_control.suite.load`.
 
-`load` serves our own domains (`hill_car`, `bicycle`) and the adapted `dm_control.suite`
-tasks (`diva.tasks.suite`: the suite's environments, with the hooks diva reads).
+`load` serves our own domains (`hill_car`, `bicycle`) and every `dm_control.suite` task
+(the suite's environments with the hooks diva reads: `diva.tasks.suite`'s adapters, else
+the generic one of `diva.tasks.generic`). `adapt(env, success=...)` gives any other
+dm_control environment the same hooks.
 """
+
+from dm_control import suite as dm_suite
 
 from diva.errors import InvalidInputError
 from diva.tasks import bicycle, hill_car, suite
+from diva.tasks.generic import adapt, load_factory
+
+__all__ = ["ADAPTED_SUITE_TASKS", "ALL_TASKS", "SUITE_TASKS", "adapt", "load", "load_factory"]
 
 _DOMAINS = {"hill_car": hill_car, "bicycle": bicycle}
 
@@ -14,15 +21,18 @@ ALL_TASKS = tuple(
     for domain_name, domain in _DOMAINS.items()
     for task_name in domain.SUITE
 )
-SUITE_TASKS = suite.TASKS  # the adapted dm_control.suite tasks
+SUITE_TASKS = dm_suite.ALL_TASKS  # every dm_control.suite task (adapted from its model)
+ADAPTED_SUITE_TASKS = suite.TASKS  # those with an adapter of their own
 
 
 def load(domain, task, task_kwargs=None, environment_kwargs=None):
     """Returns the dm_control `Environment` of `domain`/`task`, like `dm_control.suite.load`.
 
     Args:
-      domain: a domain name, e.g. ``"hill_car"``, or an adapted suite domain
-        (``"pendulum"``, ``"cartpole"``, ``"acrobot"``; see `SUITE_TASKS`).
+      domain: a domain name, e.g. ``"hill_car"``, or any `dm_control.suite` domain
+        (``"pendulum"``, ``"cartpole"``, ``"reacher"``, ...; see `SUITE_TASKS`): tasks
+        without an adapter of their own get diva's hooks from their model
+        (`diva.tasks.generic`; `adapt` declares a goal or a symmetry for any environment).
       task: a task of that domain, e.g. ``"reach_top"`` or ``"swingup"``.
       task_kwargs: keyword arguments of the task factory (e.g. ``{"friction": 0.01,
         "random": 0}``).
@@ -34,10 +44,6 @@ def load(domain, task, task_kwargs=None, environment_kwargs=None):
     """
     suite_domains = sorted({d for d, _ in SUITE_TASKS})
     if domain in suite_domains:
-        tasks_of = sorted(t for d, t in SUITE_TASKS if d == domain)
-        if task not in tasks_of:
-            raise InvalidInputError(
-                f"unknown task {task!r} of domain {domain!r}; valid tasks: {tasks_of}")
         return suite.load(domain, task, task_kwargs, environment_kwargs)
     if domain not in _DOMAINS:
         raise InvalidInputError(f"unknown domain {domain!r}; valid domains: "

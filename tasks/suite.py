@@ -23,6 +23,7 @@ imported (`import diva.tasks` does it).
 """
 
 import dataclasses
+import functools
 
 import numpy as np
 from dm_control import suite
@@ -30,6 +31,7 @@ from dm_control.suite import acrobot, cartpole, pendulum
 
 from diva.errors import InvalidInputError
 from diva.hooks import register_adapter
+from diva.tasks.generic import adapt, has_hooks
 
 
 def wrap_angle(angle):
@@ -151,7 +153,9 @@ register_adapter(pendulum.SwingUp, _pendulum)
 register_adapter(cartpole.Balance, _cartpole)
 register_adapter(acrobot.Balance, _acrobot)
 
-# The adapted (domain, task) pairs; `diva.tasks.load` serves exactly these from the suite.
+# The (domain, task) pairs with an adapter of their own (tuned state bounds, symmetry, the
+# sparse variant's region for the smooth-reward tasks); `load` adapts every other suite
+# task from its model (`diva.tasks.generic`).
 TASKS = (("pendulum", "swingup"), ("cartpole", "balance"), ("cartpole", "swingup"),
          ("cartpole", "balance_sparse"), ("cartpole", "swingup_sparse"),
          ("acrobot", "swingup"), ("acrobot", "swingup_sparse"))
@@ -170,15 +174,40 @@ def hanging_state(domain: str) -> np.ndarray:
     return np.array(_HANGING[domain])
 
 
+def check_suite_task(domain: str, task: str) -> None:
+    """Raises `InvalidInputError` unless `domain`/`task` is in `dm_control.suite.ALL_TASKS`
+    (naming the valid domains, or the domain's valid tasks)."""
+    if (domain, task) in suite.ALL_TASKS:
+        return
+    domains = sorted({d for d, _ in suite.ALL_TASKS})
+    if domain not in domains:
+        raise InvalidInputError(f"unknown suite task {domain}/{task}: dm_control.suite has "
+                                f"the domains {domains}")
+    raise InvalidInputError(f"unknown suite task {domain}/{task}: the tasks of {domain} are "
+                            f"{sorted(t for d, t in suite.ALL_TASKS if d == domain)}")
+
+
+@functools.cache
+def actuator_count(domain: str, task: str) -> int:
+    """The number of actuators of a `dm_control.suite` task (its action spec's size)."""
+    return int(suite.load(domain, task).action_spec().shape[0])
+
+
 def load(domain: str, task: str, task_kwargs=None, environment_kwargs=None):
-    """The suite's own environment of an adapted `domain`/`task`."""
-    if (domain, task) not in TASKS:
-        raise InvalidInputError(f"no adapter for suite task {domain}/{task}; adapted: "
-                                f"{[f'{d}/{t}' for d, t in TASKS]}")
+    """The suite's own environment of any `dm_control.suite` `domain`/`task`, with diva's
+    hooks: the adapter above for the tasks in `TASKS`, else the generic model adapter
+    (`diva.tasks.generic`), which refuses a task whose goal region it cannot find."""
+    check_suite_task(domain, task)
     try:
-        return suite.load(domain, task, task_kwargs=task_kwargs,
-                          environment_kwargs=environment_kwargs)
+        env = suite.load(domain, task, task_kwargs=task_kwargs,
+                         environment_kwargs=environment_kwargs)
     except TypeError as error:
         if "unexpected keyword argument" in str(error):
             raise InvalidInputError(f"{domain}/{task}: {error}") from None
         raise
+    if not has_hooks(env.task):
+        try:
+            adapt(env)
+        except InvalidInputError as error:
+            raise InvalidInputError(f"{domain}/{task}: {error}") from None
+    return env

@@ -15,6 +15,7 @@ import numpy as np
 from diva import tasks
 from diva.actions import action_table, state_vector
 from diva.baselines.energy_lqr import EnergyPumpLQR
+from diva.baselines.yardsticks import RandomPolicy, reward_planner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
@@ -43,11 +44,14 @@ from diva.study import (
     validate_fields,
 )
 from diva.study import config_field as _field
-from diva.tasks.suite import TASKS, hanging_state
+from diva.tasks.generic import factory_function
+from diva.tasks.suite import actuator_count, check_suite_task, hanging_state
 
-RECIPES = ("falls", "random")
+RECIPES = ("falls", "random", "goal")
 STARTS = ("suite", "hanging")
-SUITE_METHODS = ("diva", "hand")
+SUITE_METHODS = ("diva", "hand", "reward", "random")
+# The hand controller's tasks (one actuator, a swing-up to upright at rest).
+HAND_DOMAINS = ("pendulum", "cartpole", "acrobot")
 
 
 @dataclasses.dataclass
@@ -57,19 +61,27 @@ class SuiteConfig:
 
     domain: str = _field("pendulum", "suite domain")
     task: str = _field("swingup", "suite task")
+    env: str = _field("", "a user environment factory module:function instead of a suite "
+                          "task: called with random=SEED, it returns a dm_control "
+                          "Environment (a task without hooks is adapted from its model)")
     method: str = _field("diva", "diva: the greedy look-ahead on the learned utility; hand: "
-                                 "the energy-pump + LQR controller on the same actions",
-                         choices=SUITE_METHODS)
+                                 "the energy-pump + LQR controller on the same actions "
+                                 "(pendulum, cartpole, acrobot); reward: the same look-ahead "
+                                 "scoring its leaves by the task's reward; random: uniform "
+                                 "random actions", choices=SUITE_METHODS)
     recipe: str = _field("falls", "falls: the neutral fall and every other action held, from "
                                   "near the target; random: random actions from random "
-                                  "states (the paper's bicycle recipe)", choices=RECIPES)
+                                  "states (the paper's bicycle recipe); goal: random actions "
+                                  "from random goal states, each sequence until the success "
+                                  "region is left", choices=RECIPES)
     mss_length: int = _field(1000, "states of the neutral fall (recipe falls) or of each "
                                    "random sequence (recipe random)", minimum=2,
                              maximum=MAX_MSS_STATES)
     push_length: int = _field(300, "states of each non-neutral constant-action sequence "
                                    "from near the target (0: the neutral fall only)",
                               minimum=0, maximum=MAX_MSS_STATES)
-    random_mss: int = _field(20, "recipe random: number of sequences", maximum=MAX_MSS_STATES)
+    random_mss: int = _field(20, "recipes random and goal: number of sequences",
+                             maximum=MAX_MSS_STATES)
     perturbation: float = _field(0.01, "noise of the near-target start, in state units",
                                  check=lambda v: check_real("perturbation", v, 0.0))
     ranker: str = _field("exact", "exact kernel RankSVM or the Nyström FastRankSVM",
@@ -102,19 +114,37 @@ class SuiteConfig:
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
-        if (self.domain, self.task) not in TASKS:
-            raise InvalidInputError(f"unknown suite task {self.domain}/{self.task}; adapted: "
-                                    f"{', '.join(f'{d}/{t}' for d, t in TASKS)}")
+        if self.env:
+            factory_function(self.env)  # importable, before any work
+        else:
+            check_suite_task(self.domain, self.task)
         validate_fields(self)
+        if self.method == "hand" and (self.env or self.domain not in HAND_DOMAINS):
+            raise InvalidInputError(f"method 'hand' drives {', '.join(HAND_DOMAINS)} only, "
+                                    f"got domain {self.domain!r}")
+        if self.starts == "hanging" and (self.env or self.domain not in HAND_DOMAINS):
+            raise InvalidInputError(f"starts 'hanging' is defined for {', '.join(HAND_DOMAINS)}"
+                                    f" only, got domain {self.domain!r}")
         check_iterations(self)
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
         for name in ("gamma", "C"):
             check_real(name, getattr(self, name), 0.0, low_open=True)
-        # Sizes, before any work (the adapted tasks have one actuator: 3 actions).
-        check_lookahead(3, self.depth, self.hold)
-        lengths = ([self.mss_length] * self.random_mss if self.recipe == "random"
-                   else [self.mss_length] + [self.push_length] * 2 * bool(self.push_length))
+        if not self.env:  # a user environment's sizes are checked once it is built
+            self.check_sizes(3 ** actuator_count(self.domain, self.task))
+
+    @property
+    def name(self) -> str:
+        """``domain/task``, or the user environment factory."""
+        return self.env or f"{self.domain}/{self.task}"
+
+    def check_sizes(self, n_actions: int) -> None:
+        """The look-ahead and the ranking constraints within bounds, with `n_actions`
+        actions (3 per actuator, every combination); before any work."""
+        check_lookahead(n_actions, self.depth, self.hold)
+        lengths = ([self.mss_length] * self.random_mss if self.recipe in ("random", "goal")
+                   else [self.mss_length]
+                   + [self.push_length] * (n_actions - 1) * bool(self.push_length))
         check_constraint_count(constraint_count(lengths, self.constraints, self.n_pairs)
                                * (2 if self.mirror else 1), self.ranker)
 
@@ -125,6 +155,11 @@ def suite_sequences(env, config: SuiteConfig, world: MuJoCoSimulator) -> list[np
     if config.recipe == "random":
         return murphy_sequences(env, n=config.random_mss, length=config.mss_length,
                                 behaviour="random", start="random", **common)
+    if config.recipe == "goal":
+        success = hook(env.task, "success", needed_for="recipe 'goal'")
+        return murphy_sequences(env, n=config.random_mss, length=config.mss_length,
+                                behaviour="random", start="goal",
+                                stop_when=lambda physics: not success(physics), **common)
     names, controls = action_table(env)
     neutral = neutral_action(names, controls)
     sequences = murphy_sequences(env, n=1, length=config.mss_length, behaviour=neutral,
@@ -240,7 +275,11 @@ def suite_run(config: SuiteConfig, progress: bool = False,
     runs the hand controller). Returns ``(result, artifacts)``; the result is JSON-ready:
     ``{"config", "episodes", "summary", "timings", "utility"}``."""
     config.validate()
-    env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
+    if config.env:
+        env = tasks.load_factory(config.env, seed=config.seed)
+        config.check_sizes(len(action_table(env)[0]))
+    else:
+        env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
     t0 = time.perf_counter()
     ranker, sequences, history, extra = None, [], None, {}
     if config.method == "diva":
@@ -256,6 +295,10 @@ def suite_run(config: SuiteConfig, progress: bool = False,
             ranker = best_iterate(history).utility
             extra = iteration_record(history)
         policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
+    elif config.method == "reward":
+        policy = reward_planner(env, depth=config.depth, hold=config.hold)
+    elif config.method == "random":
+        policy = RandomPolicy(env, seed=config.seed)
     else:
         policy = EnergyPumpLQR(env)
     t1 = time.perf_counter()
@@ -265,7 +308,7 @@ def suite_run(config: SuiteConfig, progress: bool = False,
                         record=record, progress=progress, starts=starts)
     t2 = time.perf_counter()
     result = {
-        "config": {"suite_task": f"{config.domain}/{config.task}",
+        "config": {"suite_task": config.name,
                    **dataclasses.asdict(config)},
         "episodes": [{k: e[k] for k in ("seed", "steps", "success", "reached",
                                         "first_success", "return")} for e in episodes],

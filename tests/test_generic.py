@@ -1,0 +1,172 @@
+"""The generic adapter: diva's hooks for any dm_control environment, read from its model."""
+
+import json
+
+import numpy as np
+import pytest
+from dm_control import suite
+
+from diva import tasks
+from diva.actions import action_table
+from diva.baselines.yardsticks import RewardUtility
+from diva.errors import InvalidInputError
+from diva.hooks import hook
+from diva.mss import murphy_sequences
+from diva.tasks.generic import ModelAdapter, adapt
+
+# Every domain the any-task table names (balance_sparse: the cartpole's sparse reward).
+DOMAINS = [("pendulum", "swingup"), ("cartpole", "balance_sparse"), ("acrobot", "swingup"),
+           ("point_mass", "easy"), ("reacher", "easy")]
+
+
+def _advance(env, actions):
+    _, controls = action_table(env)
+    for a in actions:
+        env.step(controls[a])
+
+
+@pytest.mark.parametrize(("domain", "task"), DOMAINS)
+def test_state_round_trip_and_replay_through_the_model_adapter(domain, task):
+    env = suite.load(domain, task, task_kwargs={"random": 3})
+    adapter = adapt(env)  # the model's adapter, even where the suite has its own
+    assert hook(env.task, "state_vector") == adapter.state_vector
+    env.reset()
+    rng = np.random.default_rng(0)
+    n_actions = len(action_table(env)[0])
+    _advance(env, rng.integers(n_actions, size=15))
+    state = adapter.state_vector(env.physics)
+    assert state.shape == (len(adapter.state_names),)
+    later_actions = rng.integers(n_actions, size=5)
+    _advance(env, later_actions)
+    reference = adapter.state_vector(env.physics)
+    with env.physics.reset_context():
+        adapter.set_state(env.physics, state)
+    np.testing.assert_array_equal(adapter.state_vector(env.physics), state)
+    _advance(env, later_actions)  # the same actions from the restored state: the same run
+    np.testing.assert_allclose(adapter.state_vector(env.physics), reference, atol=1e-9)
+    low, high = adapter.state_bounds()
+    assert np.all(low < high) and np.all(np.isfinite(low)) and np.all(np.isfinite(high))
+    assert adapter.success(env.physics) in (True, False)
+    with env.physics.reset_context():
+        adapter.set_state(env.physics, adapter.target_state)
+    assert adapter.success(env.physics)  # the target lies in the goal region
+
+
+def test_names_and_episode_parameters_come_from_the_model():
+    env = suite.load("reacher", "easy", task_kwargs={"random": 0})
+    adapter = adapt(env)
+    assert adapter.state_names == ("shoulder", "wrist", "shoulder_velocity", "wrist_velocity",
+                                   "geom_pos[target].x", "geom_pos[target].y")
+    # The target drawn by each episode is part of the state, and set_state moves it.
+    env.reset()
+    target = env.physics.named.model.geom_pos["target", :2].copy()
+    np.testing.assert_array_equal(adapter.state_vector(env.physics)[4:], target)
+    state = adapter.state_vector(env.physics)
+    state[4:] = (0.1, -0.1)
+    with env.physics.reset_context():
+        adapter.set_state(env.physics, state)
+    np.testing.assert_array_equal(env.physics.named.model.geom_pos["target", :2], (0.1, -0.1))
+    # Unlimited hinges are wrapped angles with bounds +-pi; the wrist keeps its range.
+    low, high = adapter.state_bounds()
+    assert (low[0], high[0]) == (-np.pi, np.pi)
+    np.testing.assert_allclose((low[1], high[1]), env.physics.named.model.jnt_range["wrist"])
+
+
+def test_adapting_changes_no_episode():
+    def first_state(adapted):
+        env = suite.load("point_mass", "easy", task_kwargs={"random": 5})
+        if adapted:
+            adapt(env)
+        env.reset()
+        return env.physics.get_state().copy()
+
+    np.testing.assert_array_equal(first_state(True), first_state(False))
+
+
+def test_a_task_without_a_known_goal_is_refused_in_one_line_unless_declared():
+    # cartpole/balance's reward is smooth: 1 only exactly upright and centred.
+    env = suite.load("cartpole", "balance", task_kwargs={"random": 0})
+    with pytest.raises(InvalidInputError, match="declare the goal") as refused:
+        ModelAdapter(env)
+    assert "\n" not in str(refused.value)
+
+    def centred(physics):
+        return bool(abs(physics.cart_position()) < 0.25
+                    and physics.pole_angle_cosine()[0] > 0.995)
+
+    adapter = adapt(env, success=centred)
+    assert hook(env.task, "success") == adapter.success
+    with env.physics.reset_context():
+        adapter.set_state(env.physics, adapter.target_state)
+    assert centred(env.physics)
+
+
+def test_load_serves_every_suite_task_with_hooks():
+    env = tasks.load("point_mass", "easy", task_kwargs={"random": 0})
+    assert hook(env.task, "state_names") == ("root_x", "root_y", "root_x_velocity",
+                                             "root_y_velocity")
+    with pytest.raises(InvalidInputError, match="the tasks of point_mass are"):
+        tasks.load("point_mass", "easyy")
+    # The suite's own adapters stay where they exist.
+    assert hook(tasks.load("cartpole", "balance").task, "state_names")[0] == "slider_position"
+
+
+def test_goal_recipe_runs_until_the_success_region_is_left():
+    env = tasks.load("point_mass", "easy", task_kwargs={"random": 0})
+    success = hook(env.task, "success")
+    sequences = murphy_sequences(env, n=5, length=400, behaviour="random", start="goal",
+                                 seed=1, stop_when=lambda physics: not success(physics))
+    set_state = hook(env.task, "set_state")
+    for sequence in sequences:
+        inside = []
+        for state in sequence:
+            with env.physics.reset_context():
+                set_state(env.physics, state)
+            inside.append(success(env.physics))
+        assert inside[0] and all(inside[:-1])
+        assert len(sequence) == 400 or not inside[-1]  # left the region, or ran out
+    assert any(len(s) < 400 for s in sequences)
+
+
+def test_reward_utility_scores_states_by_the_task_reward_without_touching_the_physics():
+    env = tasks.load("point_mass", "easy", task_kwargs={"random": 0})
+    env.reset()
+    before = env.physics.get_state().copy()
+    adapter_target = hook(env.task, "target_state")
+    far = adapter_target.copy()
+    far[:2] = (0.25, -0.25)
+    values = RewardUtility(env).decision_function(np.array([adapter_target, far]))
+    assert values[0] == pytest.approx(1.0) and values[1] < 0.1
+    np.testing.assert_array_equal(env.physics.get_state(), before)
+
+
+def test_a_users_own_task_runs_the_whole_pipeline_from_the_cli(capsys, monkeypatch):
+    """tests/tiny_user_task.py: a new MJCF model and task; it declares only its goal."""
+    from diva import cli
+
+    monkeypatch.syspath_prepend(str(__import__("pathlib").Path(__file__).parent))
+    common = ["suite", "--env", "tiny_user_task:make_env", "--episodes", "4", "--hold", "5",
+              "--json"]
+    returns = {}
+    for method in ("diva", "random"):
+        assert cli.main([*common, "--method", method, "--gamma", "10"]) == 0
+        result = json.loads(capsys.readouterr().out)
+        returns[method] = result["summary"]["mean_return"]
+        if method == "diva":
+            assert result["config"]["suite_task"] == "tiny_user_task:make_env"
+            assert result["summary"]["reached"] >= 3 and result["transitions"] > 0
+    assert returns["diva"] > returns["random"] + 10
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--env", "no_such_module:make"], "cannot import 'no_such_module'"),
+    (["--env", "json"], "is 'module:function'"),
+    (["--env", "json:nothing"], "json has no function 'nothing'"),
+    (["--env", "json:loads", "pendulum", "swingup"], "not both"),
+    ([], "not neither"),
+    (["pendulum"], "give the task"),
+    (["walker", "stand", "--method", "hand"], "method 'hand' drives"),
+])
+def test_a_bad_task_or_factory_is_one_line_before_any_work(args, message, cli_error):
+    code, err = cli_error(["suite", *args])
+    assert code == 2 and err.count("\n") == 1 and message in err, err
