@@ -6,6 +6,7 @@ and how the default was chosen.
     python benchmarks/suite_study.py recipes       > docs/suite_recipes.md
     python benchmarks/suite_study.py selection     > docs/suite_selection.md
     python benchmarks/suite_study.py table         > docs/suite_tasks.md
+    python benchmarks/suite_study.py screens       > docs/suite_tasks_screens.md
 
 Seed blocks: the default (`SuiteConfig`) was chosen on the pendulum with episode seeds
 0-9 (the `selection` part reruns that screen); `results` and `recipes` use seeds
@@ -171,12 +172,13 @@ TABLE_TASKS = (("pendulum", "swingup"), ("cartpole", "balance"), ("cartpole", "b
 def table() -> str:
     """DIVA beside its yardsticks on every task of `TABLE_TASKS` (seeds 100-109)."""
     configs = [SuiteConfig(domain=d, task=t, method=m, seed=100) for d, t in TABLE_TASKS
-               for m in ("diva", "random", "reward", "hand") if m != "hand" or d in HAND_DOMAINS]
+               for m in ("diva", "random", "neutral", "reward", "hand")
+               if m != "hand" or d in HAND_DOMAINS]
     done = {(c.domain, c.task, c.method): (c, r) for c, r, _ in
             Parallel(n_jobs=-1)(delayed(_run)(c) for c in configs)}
-    lines = ["| task | DIVA return (mean ± sd) | reached / held | random | hand | "
+    lines = ["| task | DIVA return (mean ± sd) | reached / held | random | neutral | hand | "
              "reward planner | DIVA ÷ reward planner | transitions DIVA used |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     for d, t in TABLE_TASKS:
         _, diva = done[(d, t, "diva")]
         s = diva["summary"]
@@ -190,12 +192,14 @@ def table() -> str:
         hand = "—" if mean("hand") is None else f"{mean('hand'):.0f}"
         lines.append(f"| {d}/{t} | {s['mean_return']:.0f} ± {s['sd_return']:.0f} | "
                      f"{s['reached']}/{s['held']} of {s['episodes']} | {mean('random'):.0f} | "
+                     f"{mean('neutral'):.0f} | "
                      f"{hand} | {reward:.0f} | {ratio} | {diva['transitions']:,} |")
     return ("# DIVA on any dm_control suite task, beside its yardsticks\n\n"
             "Made by `python benchmarks/suite_study.py table`. Every row runs `diva suite "
             "DOMAIN TASK --seed 100` with the suite defaults (`SuiteConfig`: the neutral fall "
             "and every other action held from the target, RankSVM γ 2, C 10 on 3,000 pairs, "
-            "depth 1, each action held 20 steps) and `--method random | reward | hand` on the "
+            "depth 1, each action held 20 steps) and `--method random | neutral | reward | "
+            "hand` on the "
             "same physics, actions (3 per actuator, every combination) and starts: ten "
             "episodes, seeds 100-109, return = the suite's own episode return. The tasks "
             "without an adapter of their own (point_mass, reacher) get their hooks from the "
@@ -203,10 +207,43 @@ def table() -> str:
             "position for the reacher, the goal where the reward with zero controls is 1). "
             "*Reward planner*: the same look-ahead with its leaves scored by the task's "
             "reward at the leaf (controls at zero) instead of U. *Hand*: energy pumping + "
-            "LQR (pendulum, cartpole, acrobot only). Reached / held: the goal region entered "
+            "LQR (pendulum, cartpole, acrobot only). *Neutral*: the all-zero control at "
+            "every step (doing nothing). Reached / held: the goal region entered "
             "at some step / occupied at the last step. Transitions: the MSS's control "
             "steps (the look-ahead's leaves are not counted).\n\n"
             + "\n".join(lines) + "\n" + _machine())
+
+
+def screens() -> str:
+    """Why cartpole balance and point_mass miss: screens on selection seeds 0-9 and the
+    learned point-mass utility's velocity preference."""
+    cart = {"domain": "cartpole", "task": "balance", "seed": 0}
+    configs = [SuiteConfig(**cart, method="neutral"), SuiteConfig(**cart)]
+    configs += [SuiteConfig(**cart, push_length=0, hold=h, gamma=g)
+                for h in (5, 10, 20) for g in (2.0, 5.0, 20.0)]
+    configs += [SuiteConfig(**cart, hold=20, gamma=20.0)]
+    configs += [SuiteConfig(**cart, push_length=0, mss_length=n, hold=20)
+                for n in (60, 100, 150, 250)]
+    configs += [SuiteConfig(**cart, recipe="goal", random_mss=n, gamma=g, hold=10)
+                for n in (100, 400) for g in (2.0, 8.0)]
+    configs += [SuiteConfig(**cart, push_length=0, hold=20, iterations=2, iteration_runs=n)
+                for n in (8, 20)]
+    _, artifacts = suite_run(SuiteConfig(domain="point_mass", task="easy", seed=0,
+                                         episodes=1))
+    utility = artifacts.ranker.decision_function
+    probe = ["| state (x, y, vx, vy) | U |", "|---|---|"]
+    for v in ((0.05, 0.0), (-0.05, 0.0), (0.0, 0.05), (0.0, -0.05), (0.0, 0.0)):
+        for position in ((0.1, 0.1), (-0.1, -0.1)):
+            state = np.array([[*position, *v]])
+            probe.append(f"| {tuple(float(c) for c in state[0])} | {utility(state)[0]:.2f} |")
+    return ("# Why the suite's cartpole balance and point mass miss: screens\n\n"
+            "Made by `python benchmarks/suite_study.py screens`. Selection seeds 0-9 only "
+            "(episodes 0-9 of each command; the reported table, `docs/suite_tasks.md`, "
+            "uses 100-109).\n\n## Cartpole balance\n\n" + _rows(configs)
+            + "\n## The point mass's learned utility (`diva suite point_mass easy --seed 0`)"
+            "\n\nU at two positions 0.14 m from the target, for velocities toward and away "
+            "from it (the target is at the origin):\n\n" + "\n".join(probe) + "\n"
+            + _machine())
 
 
 def _machine() -> str:
@@ -214,7 +251,7 @@ def _machine() -> str:
 
 
 PARTS = {"results": results, "reversibility": reversibility, "recipes": recipes,
-         "selection": selection, "table": table}
+         "selection": selection, "table": table, "screens": screens}
 
 
 def main() -> None:

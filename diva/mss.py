@@ -33,6 +33,26 @@ def _physics_set_state(physics, state) -> None:
     physics.set_state(state)
 
 
+GOAL_TRIES = 100_000  # random states tried for one in the goal region
+
+
+def sample_goal(env, rng: np.random.Generator) -> np.ndarray:
+    """A random state in the goal region of a task without a `goal_state` hook: its
+    `random_state`s (velocities as drawn) until one is a `success`."""
+    task, physics = env.task, env.physics
+    random_state = hook(task, "random_state", needed_for="start='goal'")
+    success = hook(task, "success", needed_for="start='goal'")
+    set_state = hook(task, "set_state", needed_for="start='goal'")
+    for _ in range(GOAL_TRIES):
+        state = random_state(rng)
+        with physics.reset_context():
+            set_state(physics, state)
+        if success(physics):
+            return state
+    raise InvalidInputError(f"start='goal': none of {GOAL_TRIES:,} random states is in the "
+                            "task's success region")
+
+
 def set_start(env, start, rng: np.random.Generator, perturbation: float = 0.01) -> None:
     """Puts `env`'s physics at `start` (see `murphy_sequences`), drawing from `rng`."""
     task, physics = env.task, env.physics
@@ -48,7 +68,8 @@ def set_start(env, start, rng: np.random.Generator, perturbation: float = 0.01) 
         if start == "random":
             state = hook(task, "random_state", needed_for="start='random'")(rng)
         elif start == "goal":
-            state = hook(task, "goal_state", needed_for="start='goal'")(physics, rng)
+            goal = hook(task, "goal_state")
+            state = goal(physics, rng) if goal is not None else sample_goal(env, rng)
         else:
             state = np.array(hook(task, "target_state", needed_for=f"start={start!r}"),
                              dtype=float)
@@ -82,7 +103,8 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
         ``"neutral"`` is the task's action of that name or else the all-zero control.
       start: ``"target"`` (the task's `target_state`), ``"near_target"`` (it plus
         Gaussian noise of standard deviation `perturbation` per component),
-        ``"goal"`` (a random state in the goal region, the task's `goal_state`),
+        ``"goal"`` (a random state in the goal region: the task's `goal_state`, else
+        its `random_state`s until one is a `success`),
         ``"random"`` (the task's `random_state(rng)`), ``"reset"`` (the environment's
         own reset), a state vector, or a callable ``rng -> state vector``. A state is
         set by the task's `set_state`; a task without one takes dm_control's physics

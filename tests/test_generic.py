@@ -170,3 +170,15 @@ def test_a_users_own_task_runs_the_whole_pipeline_from_the_cli(capsys, monkeypat
 def test_a_bad_task_or_factory_is_one_line_before_any_work(args, message, cli_error):
     code, err = cli_error(["suite", *args])
     assert code == 2 and err.count("\n") == 1 and message in err, err
+
+
+def test_goal_starts_without_a_goal_state_hook_are_drawn_until_one_is_a_success():
+    # The suite's own cartpole adapter has no goal_state: its random states are tried.
+    env = tasks.load("cartpole", "balance", task_kwargs={"random": 0})
+    assert hook(env.task, "goal_state") is None
+    success, set_state = hook(env.task, "success"), hook(env.task, "set_state")
+    sequences = murphy_sequences(env, n=3, length=50, behaviour="random", start="goal", seed=2)
+    for sequence in sequences:
+        with env.physics.reset_context():
+            set_state(env.physics, sequence[0])
+        assert success(env.physics)

@@ -1,5 +1,5 @@
-"""Yardsticks for DIVA on the same physics, actions and starts: the random policy and the
-*reward planner*.
+"""Yardsticks for DIVA on the same physics, actions and starts: the random policy, doing
+nothing (the neutral action) and the *reward planner*.
 
 The reward planner is DIVA's own greedy look-ahead (`diva.GreedyPolicy`, the same depth,
 hold and simulator) with its leaves scored by the task's reward instead of the utility:
@@ -14,6 +14,7 @@ import numpy as np
 from diva.actions import action_table
 from diva.hooks import hook
 from diva.lookahead import GreedyPolicy
+from diva.mss import neutral_action
 
 
 class RewardUtility:
@@ -42,6 +43,18 @@ class RewardUtility:
 def reward_planner(env, depth: int = 1, hold: int = 1) -> GreedyPolicy:
     """The greedy look-ahead of `env` scoring its leaves by the task's reward."""
     return GreedyPolicy(env, RewardUtility(env), depth=depth, hold=hold)
+
+
+class NeutralPolicy:
+    """``policy(time_step) -> action index``: always the neutral action (the all-zero
+    control, or the action named "neutral") — doing nothing."""
+
+    def __init__(self, env):
+        self.action = neutral_action(*action_table(env))
+
+    def __call__(self, time_step=None) -> int:
+        del time_step
+        return self.action
 
 
 class RandomPolicy:

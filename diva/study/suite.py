@@ -15,7 +15,7 @@ import numpy as np
 from diva import tasks
 from diva.actions import action_table, state_vector
 from diva.baselines.energy_lqr import EnergyPumpLQR
-from diva.baselines.yardsticks import RandomPolicy, reward_planner
+from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, reward_planner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
@@ -49,7 +49,7 @@ from diva.tasks.suite import actuator_count, check_suite_task, hanging_state
 
 RECIPES = ("falls", "random", "goal")
 STARTS = ("suite", "hanging")
-SUITE_METHODS = ("diva", "hand", "reward", "random")
+SUITE_METHODS = ("diva", "hand", "reward", "random", "neutral")
 # The hand controller's tasks (one actuator, a swing-up to upright at rest).
 HAND_DOMAINS = ("pendulum", "cartpole", "acrobot")
 
@@ -68,7 +68,8 @@ class SuiteConfig:
                                  "the energy-pump + LQR controller on the same actions "
                                  "(pendulum, cartpole, acrobot); reward: the same look-ahead "
                                  "scoring its leaves by the task's reward; random: uniform "
-                                 "random actions", choices=SUITE_METHODS)
+                                 "random actions; neutral: always the all-zero control",
+                         choices=SUITE_METHODS)
     recipe: str = _field("falls", "falls: the neutral fall and every other action held, from "
                                   "near the target; random: random actions from random "
                                   "states (the paper's bicycle recipe); goal: random actions "
@@ -299,6 +300,8 @@ def suite_run(config: SuiteConfig, progress: bool = False,
         policy = reward_planner(env, depth=config.depth, hold=config.hold)
     elif config.method == "random":
         policy = RandomPolicy(env, seed=config.seed)
+    elif config.method == "neutral":
+        policy = NeutralPolicy(env)
     else:
         policy = EnergyPumpLQR(env)
     t1 = time.perf_counter()
