@@ -446,7 +446,7 @@ def _print_bicycle(result: dict, config) -> None:
 
 
 def _suite(args) -> int:
-    from diva.study.suite import SuiteConfig, suite_run
+    from diva.study.suite import SuiteConfig, make_suite_env, suite_run
 
     if bool(args.env) == (args.domain is not None):
         raise InvalidInputError("give a suite DOMAIN TASK, or --env module:function, "
@@ -460,9 +460,11 @@ def _suite(args) -> int:
     config.validate()
     if args.rrd is not None:
         check_output_file("--rrd", args.rrd)
+    env = make_suite_env(config)  # a task without a known goal is refused here, before work
     print(f"diva: suite {config.name}, {config.method}, {config.episodes} "
           "episodes ...", file=sys.stderr)
-    result, artifacts = suite_run(config, progress=not args.json, record=args.rrd is not None)
+    result, artifacts = suite_run(config, progress=not args.json, record=args.rrd is not None,
+                                  env=env)
     _emit(result, args, lambda result: _print_suite(result, config))
 
     def write():

@@ -282,7 +282,8 @@ class ModelAdapter:
         raise InvalidInputError(
             f"no goal region found: none of {_GOAL_TRIES:,} random states at rest is a "
             "success (the task's reward with zero controls is never 1 there); declare the "
-            "goal: diva.tasks.adapt(env, success=lambda physics: ...)")
+            "goal: diva.tasks.adapt(env, success=...), or a task with a success(physics) "
+            "method through diva suite --env module:function")
 
 
 def has_hooks(task) -> bool:

@@ -31,12 +31,7 @@ from dm_control.suite import acrobot, cartpole, pendulum
 
 from diva.errors import InvalidInputError
 from diva.hooks import register_adapter
-from diva.tasks.generic import adapt, has_hooks
-
-
-def wrap_angle(angle):
-    """`angle` wrapped to ``[-pi, pi)``."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+from diva.tasks.generic import adapt, has_hooks, wrap_angle
 
 
 @dataclasses.dataclass(frozen=True)

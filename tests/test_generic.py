@@ -8,7 +8,7 @@ from dm_control import suite
 
 from diva import tasks
 from diva.actions import action_table
-from diva.baselines.yardsticks import RewardUtility
+from diva.baselines.yardsticks import RewardPlanner
 from diva.errors import InvalidInputError
 from diva.hooks import hook
 from diva.mss import murphy_sequences
@@ -128,16 +128,27 @@ def test_goal_recipe_runs_until_the_success_region_is_left():
     assert any(len(s) < 400 for s in sequences)
 
 
-def test_reward_utility_scores_states_by_the_task_reward_without_touching_the_physics():
+def test_reward_planner_sums_the_reward_of_real_steps_and_leaves_the_physics_alone():
     env = tasks.load("point_mass", "easy", task_kwargs={"random": 0})
     env.reset()
+    start = hook(env.task, "target_state") + np.array([0.0, 0.0, 0.02, -0.01])  # drifting off
+    with env.physics.reset_context():
+        hook(env.task, "set_state")(env.physics, start)
+    _, controls = action_table(env)
+    planner = RewardPlanner(env, hold=3)
     before = env.physics.get_state().copy()
-    adapter_target = hook(env.task, "target_state")
-    far = adapter_target.copy()
-    far[:2] = (0.25, -0.25)
-    values = RewardUtility(env).decision_function(np.array([adapter_target, far]))
-    assert values[0] == pytest.approx(1.0) and values[1] < 0.1
+    planned = planner.sequence_returns()
     np.testing.assert_array_equal(env.physics.get_state(), before)
+    simulator = planner.simulator
+    root = simulator.new_buffer()
+    simulator.save(root)
+    for action, value in enumerate(planned):
+        simulator.restore(root)
+        real = sum(env.step(controls[action]).reward for _ in range(3))
+        assert value == pytest.approx(real, abs=1e-9)
+    simulator.restore(root)
+    assert planned.max() > 0 and len(set(np.round(planned, 9))) > 1  # the sums tell apart
+    assert planner() == int(np.argmax(planned))
 
 
 def test_a_users_own_task_runs_the_whole_pipeline_from_the_cli(capsys, monkeypatch):
@@ -156,6 +167,12 @@ def test_a_users_own_task_runs_the_whole_pipeline_from_the_cli(capsys, monkeypat
             assert result["config"]["suite_task"] == "tiny_user_task:make_env"
             assert result["summary"]["reached"] >= 3 and result["transitions"] > 0
     assert returns["diva"] > returns["random"] + 10
+
+
+def test_a_task_without_a_goal_is_refused_before_the_start_line(cli_error, monkeypatch):
+    monkeypatch.syspath_prepend(str(__import__("pathlib").Path(__file__).parent))
+    code, err = cli_error(["suite", "--env", "tiny_user_task:make_goalless_env"])
+    assert code == 2 and err.count("\n") == 1 and "no goal region found" in err, err
 
 
 @pytest.mark.parametrize(("args", "message"), [

@@ -50,3 +50,18 @@ def make_env(random=None):
     """The environment, built as a dm_control suite factory builds one."""
     physics = Physics.from_xml_string(XML)
     return control.Environment(physics, HoldUp(random=random), time_limit=4.0)
+
+
+class NoGoal(HoldUp):
+    """The same pole with a reward that is never 1 and no declared goal region."""
+
+    success = None
+
+    def get_reward(self, physics):
+        return 0.5 * (1.0 + np.cos(physics.angle())) * 0.9
+
+
+def make_goalless_env(random=None):
+    """An environment diva must refuse: no goal region can be found or is declared."""
+    return control.Environment(Physics.from_xml_string(XML), NoGoal(random=random),
+                               time_limit=4.0)

@@ -1,48 +1,64 @@
 """Yardsticks for DIVA on the same physics, actions and starts: the random policy, doing
 nothing (the neutral action) and the *reward planner*.
 
-The reward planner is DIVA's own greedy look-ahead (`diva.GreedyPolicy`, the same depth,
-hold and simulator) with its leaves scored by the task's reward instead of the utility:
-``argmax_a r(tr(s, a))``, the reward evaluated at each leaf state with the controls at
-zero (the look-ahead passes states, not the actions that led to them). DIVA's return
-divided by the reward planner's says how much the utility loses against the reward it
-never sees, with the planner held fixed.
+The reward planner is DIVA's own greedy look-ahead — the same simulator, action table,
+depth and hold — scoring each action sequence by the task's reward summed over its
+horizon instead of by U at its leaf: ``argmax_a sum_{k=1..hold} r(s_k)`` along the held
+action (depth > 1: the sum over the whole sequence, best continuation per first action).
+The reward is read after every control step, with the sequence's control applied, as
+`env.step` computes it. DIVA's return divided by the reward planner's says how much the
+utility loses against the reward it never sees, with the planner held fixed.
 """
+
+import itertools
 
 import numpy as np
 
 from diva.actions import action_table
-from diva.hooks import hook
-from diva.lookahead import GreedyPolicy
+from diva.lookahead import check_lookahead
 from diva.mss import neutral_action
+from diva.simulator import MuJoCoSimulator
 
 
-class RewardUtility:
-    """``decision_function(states) -> rewards``: the task's reward at each state vector,
-    with the controls at zero, evaluated on a private copy of the physics (the caller's is
-    never touched)."""
+class RewardPlanner:
+    """``policy(time_step) -> action index``: the look-ahead of `GreedyPolicy` (depth,
+    hold) scoring every action sequence by the task's reward summed along it; the physics
+    is left as it was."""
 
-    def __init__(self, env):
-        self._task = env.task
-        self._set_state = hook(env.task, "set_state", needed_for="the reward planner")
-        # Its own model too: set_state may write per-episode model entries (the generic
-        # adapter's episode parameters).
-        self._physics = env.physics.copy(share_model=False)
+    def __init__(self, env, depth: int = 1, hold: int = 1):
+        self.env = env
+        self.simulator = MuJoCoSimulator.from_env(env)
+        self.depth, self.hold = check_lookahead(self.simulator.n_actions, depth, hold)
+        self._sequences = list(itertools.product(range(self.simulator.n_actions),
+                                                 repeat=self.depth))
+        self._root = self.simulator.new_buffer()
 
-    def decision_function(self, states) -> np.ndarray:
-        """The reward at each row of `states` ``(n, d)``."""
-        physics, values = self._physics, []
-        for state in np.asarray(states, dtype=float):
-            with physics.reset_context():
-                self._set_state(physics, state)
-                physics.data.ctrl[:] = 0.0
-            values.append(float(self._task.get_reward(physics)))
-        return np.array(values)
+    def sequence_returns(self) -> np.ndarray:
+        """The reward summed along each action sequence (lexicographic order)."""
+        sim, physics, task = self.simulator, self.env.physics, self.env.task
+        sim.save(self._root)
+        values = np.zeros(len(self._sequences))
+        try:
+            for i, sequence in enumerate(self._sequences):
+                sim.restore(self._root)
+                for action in sequence:
+                    for _ in range(self.hold):
+                        sim.step(action)
+                        physics.forward()  # the reward reads kinematics and sensors
+                        values[i] += float(task.get_reward(physics))
+        finally:
+            sim.restore(self._root)
+        return values
+
+    def __call__(self, time_step=None) -> int:
+        del time_step  # planned from the simulator, which holds the full state
+        values = self.sequence_returns().reshape(self.simulator.n_actions, -1)
+        return int(np.argmax(values.max(axis=1)))
 
 
-def reward_planner(env, depth: int = 1, hold: int = 1) -> GreedyPolicy:
-    """The greedy look-ahead of `env` scoring its leaves by the task's reward."""
-    return GreedyPolicy(env, RewardUtility(env), depth=depth, hold=hold)
+def reward_planner(env, depth: int = 1, hold: int = 1) -> RewardPlanner:
+    """The greedy look-ahead of `env` scoring its sequences by the task's summed reward."""
+    return RewardPlanner(env, depth=depth, hold=hold)
 
 
 class NeutralPolicy:

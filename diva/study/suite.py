@@ -270,17 +270,26 @@ def summarize_suite(episodes: list[dict]) -> dict:
             "median_first_success": float(np.median(first)) if first else None}
 
 
-def suite_run(config: SuiteConfig, progress: bool = False,
-              record: bool = False) -> tuple[dict, SuiteArtifacts]:
-    """Learns a utility on the suite task of `config` and evaluates the greedy policy (or
-    runs the hand controller). Returns ``(result, artifacts)``; the result is JSON-ready:
-    ``{"config", "episodes", "summary", "timings", "utility"}``."""
+def make_suite_env(config: SuiteConfig):
+    """The environment of `config` — the suite task, or the user's factory — with diva's
+    hooks; raises `InvalidInputError` (one line) for a task whose goal region is not
+    known, or whose look-ahead is too large, before any work."""
     config.validate()
     if config.env:
         env = tasks.load_factory(config.env, seed=config.seed)
         config.check_sizes(len(action_table(env)[0]))
-    else:
-        env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
+        return env
+    return tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
+
+
+def suite_run(config: SuiteConfig, progress: bool = False, record: bool = False,
+              env=None) -> tuple[dict, SuiteArtifacts]:
+    """Learns a utility on the suite task of `config` and evaluates the greedy policy (or
+    runs a yardstick). `env`: the environment `make_suite_env(config)` built, if the
+    caller has it (else it is built here). Returns ``(result, artifacts)``; the result is
+    JSON-ready: ``{"config", "episodes", "summary", "timings", "utility"}``."""
+    if env is None:
+        env = make_suite_env(config)
     t0 = time.perf_counter()
     ranker, sequences, history, extra = None, [], None, {}
     if config.method == "diva":
