@@ -67,7 +67,8 @@ class SuiteConfig:
     method: str = _field("diva", "diva: the greedy look-ahead on the learned utility; hand: "
                                  "the energy-pump + LQR controller on the same actions "
                                  "(pendulum, cartpole, acrobot); reward: the same look-ahead "
-                                 "scoring its leaves by the task's reward; random: uniform "
+                                 "scoring each action by the task's reward summed over its "
+                                 "held steps; random: uniform "
                                  "random actions; neutral: always the all-zero control",
                          choices=SUITE_METHODS)
     recipe: str = _field("falls", "falls: the neutral fall and every other action held, from "
@@ -76,7 +77,8 @@ class SuiteConfig:
                                   "from random goal states, each sequence until the success "
                                   "region is left", choices=RECIPES)
     mss_length: int = _field(1000, "states of the neutral fall (recipe falls) or of each "
-                                   "random sequence (recipe random)", minimum=2,
+                                   "random sequence (recipe random; recipe goal: at most)",
+                             minimum=2,
                              maximum=MAX_MSS_STATES)
     push_length: int = _field(300, "states of each non-neutral constant-action sequence "
                                    "from near the target (0: the neutral fall only)",
@@ -122,10 +124,10 @@ class SuiteConfig:
         validate_fields(self)
         if self.method == "hand" and (self.env or self.domain not in HAND_DOMAINS):
             raise InvalidInputError(f"method 'hand' drives {', '.join(HAND_DOMAINS)} only, "
-                                    f"got domain {self.domain!r}")
+                                    f"got {self.name}")
         if self.starts == "hanging" and (self.env or self.domain not in HAND_DOMAINS):
             raise InvalidInputError(f"starts 'hanging' is defined for {', '.join(HAND_DOMAINS)}"
-                                    f" only, got domain {self.domain!r}")
+                                    f" only, got {self.name}")
         check_iterations(self)
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
