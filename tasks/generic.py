@@ -139,12 +139,20 @@ class ModelAdapter:
     def __init__(self, env, success: Callable | None = None, target_state=None,
                  symmetry=None, seed: int = 0):
         # The measurements below reset the environment under their own seeds: the task's
-        # random state is put back afterwards, so that adapting changes no episode.
+        # random state, the physics state and the model entries an episode draws are put
+        # back afterwards, so that adapting changes no episode and no model.
         random_state = env.task.random.get_state()
+        model = env.physics.model
+        entries = {field: np.array(getattr(model, field)) for field in EPISODE_FIELDS}
+        physics_state = env.physics.get_state().copy()
         try:
             self._build(env, success, target_state, symmetry, seed)
         finally:
             env.task.random.set_state(random_state)
+            for field, values in entries.items():
+                getattr(model, field)[...] = values
+            with env.physics.reset_context():
+                env.physics.set_state(physics_state)
 
     def _build(self, env, success, target_state, symmetry, seed: int) -> None:
         physics = env.physics

@@ -72,6 +72,16 @@ def test_names_and_episode_parameters_come_from_the_model():
     np.testing.assert_allclose((low[1], high[1]), env.physics.named.model.jnt_range["wrist"])
 
 
+def test_adapting_changes_neither_the_model_nor_the_physics():
+    env = suite.load("reacher", "easy", task_kwargs={"random": 1})
+    env.reset()
+    target = env.physics.named.model.geom_pos["target"].copy()
+    state = env.physics.get_state().copy()
+    adapt(env)
+    np.testing.assert_array_equal(env.physics.named.model.geom_pos["target"], target)
+    np.testing.assert_array_equal(env.physics.get_state(), state)
+
+
 def test_adapting_changes_no_episode():
     def first_state(adapted):
         env = suite.load("point_mass", "easy", task_kwargs={"random": 5})
