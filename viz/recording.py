@@ -50,7 +50,10 @@ def _stream(path, app: str, blueprint: rrb.Blueprint) -> Iterator[rr.RecordingSt
     as it was, so a failed recording never leaves a half-written `.rrd`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    # Beside the path (the rename stays on one file system); the name cut so that a path
+    # name near the 255-byte limit still leaves room for the suffix.
+    stem = path.name.encode()[:200].decode(errors="ignore")
+    partial = path.with_name(f".{stem}.{os.getpid()}.partial")
     recording = rr.RecordingStream(app, recording_id=f"{app}-{path.stem}")
     try:
         recording.save(partial, default_blueprint=blueprint)
