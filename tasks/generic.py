@@ -61,36 +61,27 @@ def wrap_angle(angle):
     return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def _joint_layout(model) -> tuple[list[str], np.ndarray, list[tuple[int, int]]]:
-    """qpos names, the wrap mask of qpos, and the (start, size) of each quaternion."""
-    names, wrap, quats = [], np.zeros(model.nq, dtype=bool), []
+def _joint_layout(model) -> tuple[list[str], list[str], np.ndarray, list[tuple[int, int]]]:
+    """qpos names, qvel names, the wrap mask of qpos, and the (start, size) of each
+    quaternion in qpos."""
+    positions, velocities = [], []
+    wrap, quats = np.zeros(model.nq, dtype=bool), []
     for j in range(model.njnt):
         name = model.joint(j).name or f"joint_{j}"
         adr, kind = model.jnt_qposadr[j], int(model.jnt_type[j])
         if kind == _FREE:
-            names += [f"{name}_{c}" for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+            positions += [f"{name}_{c}" for c in ("x", "y", "z", "qw", "qx", "qy", "qz")]
+            velocities += [f"{name}_{c}_velocity" for c in ("x", "y", "z", "wx", "wy", "wz")]
             quats.append((adr + 3, 4))
         elif kind == _BALL:
-            names += [f"{name}_{c}" for c in ("qw", "qx", "qy", "qz")]
+            positions += [f"{name}_{c}" for c in ("qw", "qx", "qy", "qz")]
+            velocities += [f"{name}_{c}_velocity" for c in ("wx", "wy", "wz")]
             quats.append((adr, 4))
         else:
-            names.append(name)
+            positions.append(name)
+            velocities.append(f"{name}_velocity")
             wrap[adr] = kind == _HINGE and not model.jnt_limited[j]
-    return names, wrap, quats
-
-
-def _velocity_names(model) -> list[str]:
-    names = []
-    for j in range(model.njnt):
-        name = model.joint(j).name or f"joint_{j}"
-        kind = int(model.jnt_type[j])
-        if kind == _FREE:
-            names += [f"{name}_{c}_velocity" for c in ("x", "y", "z", "wx", "wy", "wz")]
-        elif kind == _BALL:
-            names += [f"{name}_{c}_velocity" for c in ("wx", "wy", "wz")]
-        else:
-            names.append(f"{name}_velocity")
-    return names
+    return positions, velocities, wrap, quats
 
 
 def episode_parameters(env, seeds=(1, 2)) -> list[tuple[str, tuple[int, ...]]]:
@@ -158,11 +149,10 @@ class ModelAdapter:
         physics = env.physics
         model = physics.model
         self._nq, self._nv, self._na = model.nq, model.nv, model.na
-        qpos_names, self._wrap, self._quats = _joint_layout(model.ptr)
+        qpos_names, qvel_names, self._wrap, self._quats = _joint_layout(model.ptr)
         self._parameters = episode_parameters(env)
         self.state_names = tuple(
-            qpos_names + _velocity_names(model.ptr)
-            + [f"act_{i}" for i in range(self._na)]
+            qpos_names + qvel_names + [f"act_{i}" for i in range(self._na)]
             + [_parameter_name(model.ptr, *p) for p in self._parameters])
         self._bounds = self._measure_bounds(env, seed)
         self.symmetry = None if symmetry is None else tuple(float(s) for s in symmetry)
@@ -205,8 +195,7 @@ class ModelAdapter:
         model = physics.model
         rng = np.random.default_rng(seed)
         spec = env.action_spec()
-        seen = []
-        saved = physics.get_state().copy()
+        seen = []  # the physics is put back by the constructor
         for episode in range(_MEASURE_EPISODES):
             env.task.random.seed(seed + episode)
             env.reset()
@@ -216,9 +205,6 @@ class ModelAdapter:
                 if env.step(action).last():
                     break
                 seen.append(self.state_vector(physics))
-        env.reset()
-        with physics.reset_context():
-            physics.set_state(saved)
         seen = np.array(seen)
         low, high = seen.min(axis=0), seen.max(axis=0)
         centre, half = (low + high) / 2, np.maximum((high - low) / 2 * _MARGIN, 1e-3)

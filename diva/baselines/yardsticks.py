@@ -56,11 +56,6 @@ class RewardPlanner:
         return int(np.argmax(values.max(axis=1)))
 
 
-def reward_planner(env, depth: int = 1, hold: int = 1) -> RewardPlanner:
-    """The greedy look-ahead of `env` scoring its sequences by the task's summed reward."""
-    return RewardPlanner(env, depth=depth, hold=hold)
-
-
 class NeutralPolicy:
     """``policy(time_step) -> action index``: always the neutral action (the all-zero
     control, or the action named "neutral") — doing nothing."""

@@ -15,7 +15,7 @@ import numpy as np
 from diva import tasks
 from diva.actions import action_table, state_vector
 from diva.baselines.energy_lqr import EnergyPumpLQR
-from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, reward_planner
+from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, RewardPlanner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
@@ -308,7 +308,7 @@ def suite_run(config: SuiteConfig, progress: bool = False, record: bool = False,
             extra = iteration_record(history)
         policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
     elif config.method == "reward":
-        policy = reward_planner(env, depth=config.depth, hold=config.hold)
+        policy = RewardPlanner(env, depth=config.depth, hold=config.hold)
     elif config.method == "random":
         policy = RandomPolicy(env, seed=config.seed)
     elif config.method == "neutral":
