@@ -1,9 +1,10 @@
 """DIVA on the rider-and-bicycle: learn a utility from Murphy sequences, balance by look-ahead.
 
 One run = new MSS from random states under random control -> RankSVM -> greedy look-ahead
-from upright (or from `BicycleConfig.initial_tilt`) until a fall or the step limit. The
-same code runs on the MuJoCo bicycle (`diva.tasks.bicycle`) and on Randløv's analytic
-equations (`diva.tasks.randlov`). `BicycleConfig()` is the paper's recipe;
+from upright (or from `BicycleConfig.initial_tilt`) until a fall or the step limit: the
+pipeline of `diva.study.pipeline` with the bicycle's preset (`BicycleConfig`) and parts
+(`MuJoCoBicycleTask` on the MuJoCo bicycle, `diva.tasks.bicycle`; `RandlovTask` on
+Randløv's analytic equations, `diva.tasks.randlov`). `BicycleConfig()` is the paper's recipe;
 `default_variant(model)` the variant this project found to balance each model
 (docs/bicycle.md).
 
@@ -22,22 +23,12 @@ from tqdm.auto import tqdm
 
 from diva import tasks
 from diva.actions import reflected_actions
-from diva.checks import check_int, check_kappa, check_real
+from diva.checks import check_int, check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
-from diva.fast_ranking import RANKERS, make_ranker
 from diva.features import FeatureUtility, feature_indices, select_symmetry
-from diva.iteration import (
-    MAX_ITERATION_RUNS,
-    Iterate,
-    IterationSettings,
-    Run,
-    best_iterate,
-    iteration_record,
-    mss_pairs,
-    rank_iteration,
-)
-from diva.lookahead import MAX_HOLD, GreedyPolicy, LookAhead, check_lookahead
+from diva.iteration import Iterate, IterationSettings, Run
+from diva.lookahead import GreedyPolicy, LookAhead, check_lookahead
 from diva.mss import (
     MAX_MSS_STATES,
     behaviour_index,
@@ -45,19 +36,12 @@ from diva.mss import (
     set_start,
     simulate_sequences,
 )
-from diva.qutility import QPolicy, Qutility, trajectory_transitions
+from diva.qutility import trajectory_transitions
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
-from diva.study import (
-    ITERATION_SEED,
-    MAX_RUNS,
-    METHODS,
-    check_iterations,
-    iterations_field,
-    parallel,
-    validate_fields,
-)
+from diva.study import MAX_RUNS, METHODS, check_iterations, parallel, pipeline, validate_fields
 from diva.study import config_field as _field
+from diva.study.sections import Iteration, ModelFree, Planning, Ranking, preset, sections
 from diva.tasks.bicycle import (
     CONTROL_SYMMETRY,
     FALL_TILT,
@@ -77,6 +61,24 @@ MAX_STEPS = 10_000_000  # control steps per episode (28 simulated hours)
 
 
 @dataclasses.dataclass
+@sections(
+    ranking=preset(Ranking, help={"mirror": "symmetry augmentation s -> -s in the ranker",
+                                  "constraints": "which within-MSS pairs become ranking "
+                                                 "constraints"},
+                   constraints="all", n_pairs=2000, gamma=10.0, C=1.0, mirror=False),
+    planning=preset(Planning, depth=2, hold=1),
+    model_free=preset(ModelFree, maximum={"transitions": MAX_MSS_STATES},
+                      help={"transitions": "diva-mf: transitions along random-control falls",
+                            "q_mirror": "diva-mf: mirror the Qutility (s -> -s with "
+                                        "steer_left<->steer_right, lean_left<->lean_right)"},
+                      transitions=5000, pairs=5000, kappa=0.01, q_gamma=10.0, q_C=1.0),
+    iteration=preset(Iteration, omit=("event",), maximum={"iteration_steps": MAX_STEPS},
+                     help={"iteration_runs": "iterations: greedy runs per iteration from "
+                                             "random leans (tilt up to 7 degrees)",
+                           "iteration_steps": "iterations: step limit of each greedy run "
+                                              "(a run that lasts is cut: its merit is a "
+                                              "bound)"},
+                     iteration_runs=8, holdout=4, iteration_steps=1000))
 class BicycleConfig:
     """One DIVA bicycle setting; the defaults are the paper's recipe."""
 
@@ -91,53 +93,18 @@ class BicycleConfig:
     behaviour: str = _field("random", "MSS actions: 'random' (uniform) or an action name")
     start_angle: float = _field(MSS_START[0], "MSS starts: θ, ω ~ U[-a, a] (rad)")
     start_rate: float = _field(MSS_START[1], "MSS starts: their rates ~ U[-r, r] (rad/s)")
-    mirror: bool = _field(False, "symmetry augmentation s -> -s in the ranker")
     features: tuple[str, ...] | None = _field(
         None, "state components the utility sees, comma list of "
         f"{','.join(STATE_NAMES)} (all: every one); the look-ahead simulates the full state")
-    constraints: str = _field("all", "which within-MSS pairs become ranking constraints",
-                              choices=("all", "consecutive", "sampled"))
-    n_pairs: int = _field(2000, "sampled pairs (--constraints sampled)", flag="rank-pairs")
-    ranker: str = _field("exact", "exact kernel RankSVM or the linear-time FastRankSVM",
-                         choices=RANKERS)
-    gamma: float = _field(10.0, "Gaussian kernel width on states scaled to [0, 1]")
-    C: float = _field(1.0, "cost of a violated ranking constraint")
-    depth: int = _field(2, "look-ahead depth")
-    hold: int = _field(1, "control steps each look-ahead action is held", maximum=MAX_HOLD)
     actions: str = _field("5", "the paper's 5 actions or Randløv's 9", choices=("5", "9"))
     steps: int = _field(30000, "balance target in control steps of 0.01 s",
                         maximum=MAX_STEPS)
     initial_tilt: float = _field(0.0, "balance episodes start leaning this much (degrees; "
                                       "recovery)")
-    # Model-free DIVA (method="diva-mf"): a Qutility on transitions along random falls.
     method: str = _field("diva", "diva: look-ahead; diva-mf: Qutility (no simulator)",
                          choices=METHODS)
-    transitions: int = _field(5000, "diva-mf: transitions along random-control falls",
-                              maximum=MAX_MSS_STATES)
-    pairs: int = _field(5000, "diva-mf: kappa-close transition pairs")
-    kappa: float = _field(0.01, "diva-mf: closeness, a fraction of the state diameter, in "
-                                "(0, 1]", check=check_kappa)
-    q_gamma: float = _field(10.0, "diva-mf: kernel width of the Qutility")
-    q_C: float = _field(1.0, "diva-mf: cost of a violated Qutility constraint")
-    q_hold: int = _field(1, "diva-mf: each transition's action is held this many control "
-                            "steps and ranked by the gain over them (1: the paper's late "
-                            "variant, gain over two random actions)", maximum=MAX_HOLD)
-    q_mirror: bool = _field(False, "diva-mf: mirror the Qutility (s -> -s with "
-                                   "steer_left<->steer_right, lean_left<->lean_right)")
     q_features: tuple[str, ...] | None = _field(
         None, "diva-mf: state components the Qutility sees (all: every one)")
-    q_ranker: str = _field("exact", "diva-mf: the Qutility's ranker (fast: for many pairs)",
-                           choices=RANKERS)
-    # Rank policy iteration (method="diva"): U improved from the greedy policy's own falls.
-    iterations: int = iterations_field()
-    iteration_runs: int = _field(8, "iterations: greedy runs per iteration from random "
-                                    "leans (tilt up to 7 degrees)",
-                                 maximum=MAX_ITERATION_RUNS)
-    holdout: int = _field(4, "iterations: held-out starts that decide when to stop",
-                          maximum=MAX_ITERATION_RUNS)
-    iteration_steps: int = _field(1000, "iterations: step limit of each greedy run "
-                                        "(a run that lasts is cut: its merit is a bound)",
-                                  maximum=MAX_STEPS)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -146,8 +113,8 @@ class BicycleConfig:
         # The MSS start box must lie inside the task's start region (upright side of a fall).
         check_real("start_angle", self.start_angle, 0.0, FALL_TILT, high_open=True)
         check_real("start_rate", self.start_rate, 0.0, MAX_START_RATE)
-        for name in ("gamma", "C", "q_gamma", "q_C"):
-            check_real(name, getattr(self, name), 0.0, low_open=True)
+        self.ranking.check()
+        self.model_free.check()
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)
         # The rankers' memory bounds, checked before any work (mirroring doubles).
@@ -222,21 +189,7 @@ def sample_sequences(config: BicycleConfig, rng: np.random.Generator, env=None,
     """The MSS of `config` (full 4-D states), on `env` (the MuJoCo model; through `world`,
     its ``through_task`` simulator, if given) or on a fresh Randløv bicycle seeded from
     `rng`."""
-    start = start_sampler(config)
-    length = config.length
-    if config.model == "mujoco":
-        return murphy_sequences(env, n=config.mss, length=length, behaviour=config.behaviour,
-                                start=start, seed=rng, stride=config.stride,
-                                stop_on_termination=config.until == "fall", simulator=world)
-    bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
-    action = behaviour_index(config.behaviour, bike.action_names)
-
-    def reset(rng):
-        bike.state[:] = start(rng)
-
-    terminated = bike.fallen if config.until == "fall" else None
-    return simulate_sequences(bike, reset, config.mss, length, action, rng,
-                              stride=config.stride, terminated=terminated, step=bike.act)
+    return bicycle_task(config, 0, rng, env, world).sequences()
 
 
 def randlov_episode(config: BicycleConfig, utility, seed: int,
@@ -264,52 +217,215 @@ def randlov_episode(config: BicycleConfig, utility, seed: int,
     return np.array(states), np.array(actions, dtype=int)
 
 
+def make_env(config: BicycleConfig, seed: int):
+    """The MuJoCo bicycle of run `seed`, starting from `config.initial_state`."""
+    return tasks.load("bicycle", "balance", {
+        "random": seed, "actions": config.actions,
+        "initial_state": config.initial_state if config.initial_tilt else None,
+        # A hair over the limit so that float rounding cannot cut the last step.
+        "time_limit": (config.steps + 0.5) * 0.01})
+
+
+# Each iteration's pairs: fewer than the hill car's, as mirroring doubles them (the exact
+# ranker holds 6,000); a margin of 10 steps (0.1 s) between steps-to-fall.
+ITERATION_SETTINGS = IterationSettings(local_pairs=1000, global_pairs=1000, mss_pairs=800,
+                                       margin=10.0)
+_LEAN = np.array([0.05, math.radians(7.0), 0.2, 0.2])  # iteration starts: ±θ, ±ω, ±rates
+
+
+class BicycleTask(pipeline.Task):
+    """The bicycle's parts of the pipeline, on either model: the MSS from the start box
+    under `config.behaviour`, the utility on the selected components (mirrored through
+    their symmetry), greedy runs from random leans to the fall, transitions along
+    random-control falls, one balance episode from `config.initial_state`.
+
+    The run's generator `rng` (``default_rng(seed)`` unless given) draws the MSS, then the
+    Qutility's transitions and seed; rank iteration's seeds are drawn from `seed`."""
+
+    event = "fall"
+    iteration_settings = ITERATION_SETTINGS
+
+    def __init__(self, config: BicycleConfig, seed: int, rng=None):
+        self.config, self.seed = config, seed
+        self.rng = np.random.default_rng(seed) if rng is None else rng
+        self.features = feature_indices(STATE_NAMES, config.features)
+        self.symmetry = select_symmetry(SYMMETRY, self.features)
+        self.start = start_sampler(config)
+        self.short = dataclasses.replace(config, steps=config.iteration_steps,
+                                         initial_tilt=0.0)  # the iteration's runs
+
+    def learned_transitions(self, sequences):
+        return sum((len(q) - 1) * self.config.stride for q in sequences)
+
+    def greedy_runs(self, utility, count, seed, start):
+        runner = self.greedy_runner(utility)
+        out = []
+        for episode_seed in range(seed, seed + count):
+            lean = np.random.default_rng(episode_seed).uniform(-_LEAN, _LEAN)
+            out.append(runner(episode_seed, lean))
+        return out
+
+    def qutility_data(self, model_free):
+        c = self.config
+        transitions = self.transitions(model_free)
+        controls = action_table(c.actions, drive=0.0)
+        keywords = {"n_actions": len(controls),
+                    "features": (None if c.q_features is None else
+                                 feature_indices(STATE_NAMES, c.q_features).tolist())}
+        if model_free.q_mirror:
+            keywords |= {"symmetry": SYMMETRY, "action_map": reflected_actions(
+                np.array(list(controls.values())), CONTROL_SYMMETRY).tolist()}
+        return transitions, {**keywords, "random_state": int(self.rng.integers(2**31))}
+
+    def greedy_runner(self, utility):
+        """``(seed, start) -> Run``: one greedy run on `utility` of at most
+        `config.iteration_steps`, to the fall."""
+        raise NotImplementedError
+
+    def transitions(self, model_free: ModelFree) -> list:
+        """Transitions along random-control falls from the MSS start box (the late
+        variant, or each action held `q_hold` steps)."""
+        raise NotImplementedError
+
+    def record(self, utility, path, meta: dict) -> str:
+        """Writes a rerun recording of the greedy balance episode on `utility`."""
+        raise NotImplementedError
+
+
+class MuJoCoBicycleTask(BicycleTask):
+    """`BicycleTask` on the MuJoCo bicycle (`diva.tasks.bicycle`)."""
+
+    def __init__(self, config: BicycleConfig, seed: int, rng=None, env=None,
+                 world: MuJoCoSimulator | None = None):
+        super().__init__(config, seed, rng)
+        self.env = make_env(config, seed) if env is None else env
+        self.world = (MuJoCoSimulator.from_env(self.env, through_task=True) if world is None
+                      else world)
+        self._short_env = None
+
+    def sequences(self):
+        c = self.config
+        return murphy_sequences(self.env, n=c.mss, length=c.length, behaviour=c.behaviour,
+                                start=self.start, seed=self.rng, stride=c.stride,
+                                stop_on_termination=c.until == "fall", simulator=self.world)
+
+    def greedy_runner(self, utility):
+        if self._short_env is None:
+            self._short_env = make_env(self.short, self.seed)
+        env = self._short_env
+        policy = GreedyPolicy(env, utility, depth=self.config.depth, hold=self.config.hold)
+
+        def run(seed, start):
+            (done,) = evaluate(env, policy, episodes=1, seed=seed, record=True,
+                               starts=[start])
+            return Run(done["states"], bool(env.task.fallen(env.physics)))
+
+        return run
+
+    def transitions(self, model_free):
+        env = self.env
+        with preserved(self.world) as sim:
+            return trajectory_transitions(
+                sim, lambda rng: set_start(env, self.start, rng), model_free.transitions,
+                late=model_free.q_hold == 1, hold=model_free.q_hold,
+                terminated=lambda: env.task.fallen(env.physics), seed=self.rng)
+
+    def episodes(self, policy, record, progress):
+        (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed)
+        steps = min(episode["steps"], self.config.steps)
+        return [{"steps": steps, "success": episode["success"] and steps >= self.config.steps}]
+
+    def record(self, utility, path, meta: dict) -> str:
+        """Writes a rerun recording of the greedy balance episode on `utility` to `path`:
+        the 3D replay, the balance state and the actions."""
+        from diva.viz.recording import bicycle_poses, record_bicycle
+
+        policy = GreedyPolicy(self.env, utility, depth=self.config.depth,
+                              hold=self.config.hold)
+        poses, states, actions = bicycle_poses(self.env, policy, self.config.steps,
+                                               seed=self.seed)
+        return str(record_bicycle(path, self.env, poses, states, actions,
+                                  utility.decision_function, meta))
+
+
+class RandlovTask(BicycleTask):
+    """`BicycleTask` on Randløv's equations (`diva.tasks.randlov`): no dm_control
+    environment; the look-ahead plans on a noiseless copy."""
+
+    def _bike(self) -> RandlovBicycle:
+        return RandlovBicycle(self.config.actions, seed=self.rng.integers(2**63))
+
+    def sequences(self):
+        c = self.config
+        bike = self._bike()
+        action = behaviour_index(c.behaviour, bike.action_names)
+
+        def reset(rng):
+            bike.state[:] = self.start(rng)
+
+        terminated = bike.fallen if c.until == "fall" else None
+        return simulate_sequences(bike, reset, c.mss, c.length, action, self.rng,
+                                  stride=c.stride, terminated=terminated, step=bike.act)
+
+    def greedy_runner(self, utility):
+        def run(seed, start):
+            states, _ = randlov_episode(self.short, utility, seed, start=start)
+            return Run(states, len(states) - 1 < self.short.steps)
+
+        return run
+
+    def transitions(self, model_free):
+        bike = self._bike()
+
+        def reset(rng):
+            bike.state[:] = self.start(rng)
+
+        return trajectory_transitions(bike, reset, model_free.transitions,
+                                      late=model_free.q_hold == 1, hold=model_free.q_hold,
+                                      step=bike.act, terminated=bike.fallen, seed=self.rng)
+
+    def policy(self, utility, qutility, planning):
+        return utility, qutility  # what `randlov_episode` acts on
+
+    def episodes(self, policy, record, progress):
+        utility, qutility = policy
+        _, actions = randlov_episode(self.config, utility, self.seed, qutility)
+        steps = len(actions)
+        return [{"steps": steps, "success": steps >= self.config.steps}]
+
+    def record(self, utility, path, meta: dict) -> str:
+        """Writes a rerun recording of the greedy balance episode on `utility` to `path`:
+        the balance state and the actions."""
+        from diva.viz.recording import record_states
+
+        states, actions = randlov_episode(self.config, utility, self.seed)
+        return str(record_states(path, states, actions, RANDLOV_DT,
+                                 utility.decision_function, meta))
+
+
+def bicycle_task(config: BicycleConfig, seed: int, rng=None, env=None,
+                 world: MuJoCoSimulator | None = None) -> BicycleTask:
+    """The `BicycleTask` of `config`'s model for run `seed` (on MuJoCo: on `env` through
+    `world`, built here if not given)."""
+    if config.model == "mujoco":
+        return MuJoCoBicycleTask(config, seed, rng, env, world)
+    return RandlovTask(config, seed, rng)
+
+
 def fit_qutility(config: BicycleConfig, utility, rng: np.random.Generator, env=None,
                  world: MuJoCoSimulator | None = None):
     """Transitions along random-control falls from the MSS start region (the late variant,
     or each action held `q_hold` steps), and the Qutility ranked by the gain of
     `utility` (on MuJoCo through `world`, the environment's ``through_task``
     simulator)."""
-    start = start_sampler(config)
-    late = config.q_hold == 1
-    if config.model == "mujoco":
-        if world is None:
-            world = MuJoCoSimulator.from_env(env, through_task=True)
-        with preserved(world) as sim:
-            transitions = trajectory_transitions(
-                sim, lambda rng: set_start(env, start, rng), config.transitions, late=late,
-                hold=config.q_hold, terminated=lambda: env.task.fallen(env.physics),
-                seed=rng)
-    else:
-        bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
-
-        def reset(rng):
-            bike.state[:] = start(rng)
-
-        transitions = trajectory_transitions(bike, reset, config.transitions, late=late,
-                                             hold=config.q_hold, step=bike.act,
-                                             terminated=bike.fallen, seed=rng)
-    controls = action_table(config.actions, drive=0.0)
-    mirror = {}
-    if config.q_mirror:
-        mirror = {"symmetry": SYMMETRY, "action_map": reflected_actions(
-            np.array(list(controls.values())), CONTROL_SYMMETRY).tolist()}
-    qutility = Qutility(n_actions=len(controls), n_pairs=config.pairs, kappa=config.kappa,
-                        gamma=config.q_gamma, C=config.q_C, ranker=config.q_ranker,
-                        features=(None if config.q_features is None else
-                                  feature_indices(STATE_NAMES, config.q_features).tolist()),
-                        random_state=int(rng.integers(2**31)), **mirror)
-    return qutility.fit(transitions, utility)
+    task = bicycle_task(config, 0, rng, env, world)
+    return pipeline.fit_qutility(task, config.model_free, utility)
 
 
 def bicycle_ranker(config: BicycleConfig, seed: int):
     """The (unfitted) ranker of `config` on its selected features: exact RankSVM or the
     linear-time FastRankSVM, mirrored through the selected components' symmetry."""
-    indices = feature_indices(STATE_NAMES, config.features)
-    symmetry = select_symmetry(SYMMETRY, indices) if config.mirror else None
-    return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
-                       constraints=config.constraints, n_pairs=config.n_pairs,
-                       random_state=seed, symmetry=symmetry)
+    return pipeline.make_utility_ranker(config.ranking, BicycleTask(config, seed))
 
 
 @dataclasses.dataclass
@@ -334,34 +450,13 @@ class Learned:
     world: MuJoCoSimulator | None = None
 
 
-def make_env(config: BicycleConfig, seed: int):
-    """The MuJoCo bicycle of run `seed`, starting from `config.initial_state`."""
-    return tasks.load("bicycle", "balance", {
-        "random": seed, "actions": config.actions,
-        "initial_state": config.initial_state if config.initial_tilt else None,
-        # A hair over the limit so that float rounding cannot cut the last step.
-        "time_limit": (config.steps + 0.5) * 0.01})
-
-
 def learn(config: BicycleConfig, seed: int) -> Learned:
     """The MSS of run `seed` and the utility ranked from them."""
     config.validate()
-    rng = np.random.default_rng(seed)
-    env = world = None
-    if config.model == "mujoco":
-        env = make_env(config, seed)
-        world = MuJoCoSimulator.from_env(env, through_task=True)
-    sequences = sample_sequences(config, rng, env, world)
-    indices = feature_indices(STATE_NAMES, config.features)
-    ranker = bicycle_ranker(config, seed).fit([s[:, indices] for s in sequences])
-    return Learned(env, rng, sequences, ranker, FeatureUtility(ranker, indices), world)
-
-
-# Each iteration's pairs: fewer than the hill car's, as mirroring doubles them (the exact
-# ranker holds 6,000); a margin of 10 steps (0.1 s) between steps-to-fall.
-ITERATION_SETTINGS = IterationSettings(local_pairs=1000, global_pairs=1000, mss_pairs=800,
-                                       margin=10.0)
-_LEAN = np.array([0.05, math.radians(7.0), 0.2, 0.2])  # iteration starts: ±θ, ±ω, ±rates
+    task = bicycle_task(config, seed)
+    learned = pipeline.learn(task, config.ranking)
+    return Learned(task.env, task.rng, learned.sequences, learned.ranker, learned.utility,
+                   getattr(task, "world", None))
 
 
 def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
@@ -370,105 +465,40 @@ def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
     plain utility: greedy runs of at most `config.iteration_steps` from random leans, a
     fixed held-out set of leans. Their seeds are drawn from `seed` above 2**31, apart
     from every balance episode's seed."""
-    rng = np.random.default_rng([seed, 1])
-    indices = feature_indices(STATE_NAMES, config.features)
-    short = dataclasses.replace(config, steps=config.iteration_steps, initial_tilt=0.0)
-    env = make_env(short, seed) if config.model == "mujoco" else None
-
-    def runs(utility, count, base):
-        out = []
-        policy = (GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
-                  if config.model == "mujoco" else None)
-        for i in range(count):
-            episode_seed = ITERATION_SEED + base + i
-            start = np.random.default_rng(episode_seed).uniform(-_LEAN, _LEAN)
-            if config.model == "mujoco":
-                (done,) = evaluate(env, policy, episodes=1, seed=episode_seed, record=True,
-                                   starts=[start])
-                states = done["states"]
-                fell = bool(env.task.fallen(env.physics))
-            else:
-                states, _ = randlov_episode(short, utility, episode_seed, start=start)
-                fell = len(states) - 1 < short.steps
-            out.append(Run(states, fell))
-        return out
-
-    holdout_base = int(rng.integers(2**29))
-    sequences = learned.sequences
-
-    def fit(b, w):
-        return FeatureUtility(bicycle_ranker(config, seed).fit_pairs(b, w), indices)
-
-    return rank_iteration(
-        learned.utility,
-        mss_pairs(sequences, config.constraints, config.n_pairs, rng, features=indices),
-        rollouts=lambda utility, k: runs(
-            utility, config.iteration_runs,
-            2**29 + int(np.random.default_rng([seed, 2, k]).integers(2**29))),
-        holdout=lambda utility: runs(utility, config.holdout, holdout_base), fit=fit,
-        kind="fall", iterations=config.iterations,
-        transitions=sum((len(q) - 1) * config.stride for q in sequences),
-        settings=dataclasses.replace(ITERATION_SETTINGS, runs=config.iteration_runs,
-                                     holdout=config.holdout),
-        rng=rng, features=indices, stop=stop, progress=progress)
+    task = bicycle_task(config, seed, learned.rng, learned.env, learned.world)
+    return pipeline.iterate(task, config.ranking, config.iteration, learned.utility,
+                            learned.sequences, stop=stop, progress=progress)
 
 
 def run_once(config: BicycleConfig, seed: int) -> dict:
     """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright."""
     config.validate()
-    t0 = time.perf_counter()
-    learned = learn(config, seed)
-    env = learned.env
-    qutility = (fit_qutility(config, learned.utility, learned.rng, env, learned.world)
-                if config.method == "diva-mf" else None)
-    utility, extra = learned.utility, {}
-    if config.iterations:
-        history = iterate_bicycle_utility(config, learned, seed)
-        utility = best_iterate(history).utility
-        extra = iteration_record(history)
-    t1 = time.perf_counter()
-    if config.model == "mujoco":
-        policy = (GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
-                  if qutility is None else QPolicy(env, qutility))
-        (episode,) = evaluate(env, policy, episodes=1, seed=seed)
-        steps = min(episode["steps"], config.steps)
-        success = episode["success"] and steps >= config.steps
-    else:
-        _, actions = randlov_episode(config, utility, seed, qutility)
-        steps = len(actions)
-        success = steps >= config.steps
-    t2 = time.perf_counter()
-    if qutility is not None:
-        extra["pair_sampling"] = qutility.pair_stats_
+    out = pipeline.run(bicycle_task(config, seed), method=config.method,
+                       ranking=config.ranking, planning=config.planning,
+                       iteration=config.iteration, model_free=config.model_free)
+    learned, (episode,) = out.learned, out.episodes
+    extra = dict(learned.record)
+    if out.qutility is not None:
+        extra["pair_sampling"] = out.qutility.pair_stats_
     extra["support_vectors"] = len(getattr(learned.ranker, "dual_coef_", ()))
-    return {"seed": int(seed), "steps": int(steps), "success": bool(success), **extra,
+    return {"seed": int(seed), "steps": int(episode["steps"]),
+            "success": bool(episode["success"]), **extra,
             "mss_states": int(sum(len(s) for s in learned.sequences)),
             "label_truthfulness": label_truthfulness(learned.sequences),
-            "learn_s": t1 - t0, "balance_s": t2 - t1}
+            "learn_s": out.timings["learn_s"], "balance_s": out.timings["evaluate_s"]}
 
 
 def record_run(config: BicycleConfig, seed: int, path) -> str:
     """Reruns run `seed` (the same utility) and writes a rerun recording of its episode:
     a 3D replay on the MuJoCo model, the balance state and actions on either model."""
-    from diva.viz.recording import bicycle_poses, record_bicycle, record_states
-
     config.validate()
     if config.method != "diva":
         raise InvalidInputError("--rrd records model-based bicycle runs only (method 'diva'), "
                                 f"got method {config.method!r}")
-    learned = learn(config, seed)
-    chosen = learned.utility
-    if config.iterations:
-        chosen = best_iterate(iterate_bicycle_utility(config, learned, seed)).utility
-    utility = chosen.decision_function
+    task = bicycle_task(config, seed)
+    chosen = pipeline.learn(task, config.ranking, config.iteration).chosen
     meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
-    if config.model == "mujoco":
-        env = learned.env
-        policy = GreedyPolicy(env, chosen, depth=config.depth, hold=config.hold)
-        poses, states, actions = bicycle_poses(env, policy, config.steps, seed=seed)
-        return str(record_bicycle(path, env, poses, states, actions, utility, meta))
-    states, actions = randlov_episode(config, chosen, seed)
-    return str(record_states(path, states, actions, RANDLOV_DT, utility, meta))
+    return task.record(chosen, path, meta)
 
 
 def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,

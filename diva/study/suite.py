@@ -1,8 +1,9 @@
 """DIVA on `dm_control.suite` tasks, unchanged, scored by the suite's own reward.
 
-`suite_run` is the pipeline: Murphy sequences from near the task's target (the neutral
-fall, and each other action held constant) -> RankSVM -> greedy look-ahead through the
-suite's own physics -> evaluation episodes from the suite's starts (or from hanging
+`suite_run` runs `diva.study.pipeline` on a suite task (a preset: `SuiteConfig` and
+`SuiteTask`): Murphy sequences from near the task's target (the neutral fall, and each
+other action held constant) -> RankSVM -> greedy look-ahead through the suite's own
+physics -> evaluation episodes from the suite's starts (or from hanging
 straight down), reporting the suite's episode return beside success reached/held. The
 hand-made `EnergyPumpLQR` runs on the same actions as the reference (``method="hand"``).
 """
@@ -19,31 +20,15 @@ from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, RewardPlanner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
-from diva.fast_ranking import RANKERS, make_ranker
 from diva.hooks import hook
-from diva.iteration import (
-    EVENTS,
-    MAX_ITERATION_RUNS,
-    Iterate,
-    IterationSettings,
-    Run,
-    best_iterate,
-    iteration_record,
-    mss_pairs,
-    rank_iteration,
-)
-from diva.lookahead import MAX_HOLD, GreedyPolicy, check_lookahead
+from diva.iteration import Iterate, IterationSettings, Run
+from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
-from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count
+from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
-from diva.study import (
-    ITERATION_SEED,
-    MAX_RUNS,
-    check_iterations,
-    iterations_field,
-    validate_fields,
-)
+from diva.study import MAX_RUNS, check_iterations, pipeline, validate_fields
 from diva.study import config_field as _field
+from diva.study.sections import Iteration, Planning, Ranking, preset, sections
 from diva.tasks.generic import factory_function
 from diva.tasks.suite import actuator_count, check_suite_task, hanging_state
 
@@ -55,6 +40,19 @@ HAND_DOMAINS = ("pendulum", "cartpole", "acrobot")
 
 
 @dataclasses.dataclass
+@sections(
+    ranking=preset(Ranking, n_pairs=3000, gamma=2.0, C=10.0, mirror=True),
+    planning=preset(Planning, depth=1, hold=20),
+    iteration=preset(Iteration, maximum={"iteration_steps": MAX_MSS_STATES},
+                     help={"iteration_runs": "iterations: greedy runs per iteration (half "
+                                             "from the suite's starts, half from near the "
+                                             "target)",
+                           "holdout": "iterations: held-out suite starts that decide when "
+                                      "to stop",
+                           "event": "iterations: what a run's steps count to: goal "
+                                    "(entering the success region), fall (leaving it), "
+                                    "auto (fall for balance tasks, else goal)"},
+                     iteration_runs=8, holdout=4, iteration_steps=500))
 class SuiteConfig:
     """Model-based DIVA on an adapted suite task (defaults chosen on the pendulum on
     selection seeds, see docs/suite.md)."""
@@ -87,33 +85,11 @@ class SuiteConfig:
                              maximum=MAX_MSS_STATES)
     perturbation: float = _field(0.01, "noise of the near-target start, in state units",
                                  check=lambda v: check_real("perturbation", v, 0.0))
-    ranker: str = _field("exact", "exact kernel RankSVM or the Nyström FastRankSVM",
-                         choices=RANKERS)
-    constraints: str = _field("sampled", "which MSS pairs become ranking constraints",
-                              choices=CONSTRAINTS)
-    n_pairs: int = _field(3000, "sampled earlier-later pairs", flag="rank-pairs")
-    gamma: float = _field(2.0, "Gaussian kernel width on [0, 1]-scaled states")
-    C: float = _field(10.0, "cost of a violated ranking constraint")
-    mirror: bool = _field(True, "also rank the mirror images (the task's symmetry)")
-    depth: int = _field(1, "look-ahead depth")
-    hold: int = _field(20, "control steps each look-ahead action is held", maximum=MAX_HOLD)
     episodes: int = _field(10, "evaluation episodes (seeds seed .. seed + episodes - 1)",
                            maximum=MAX_RUNS)
     starts: str = _field("suite", "suite: the task's own initialize_episode; hanging: "
                                   "straight down at rest", choices=STARTS)
     seed: int = _field(0, "seed of everything", minimum=0)
-    # Rank policy iteration (method="diva"): U improved from the greedy policy's own runs.
-    iterations: int = iterations_field()
-    event: str = _field("auto", "iterations: what a run's steps count to: goal (entering "
-                                "the success region), fall (leaving it), auto (fall for "
-                                "balance tasks, else goal)", choices=("auto", *EVENTS))
-    iteration_runs: int = _field(8, "iterations: greedy runs per iteration (half from the "
-                                    "suite's starts, half from near the target)",
-                                 maximum=MAX_ITERATION_RUNS)
-    holdout: int = _field(4, "iterations: held-out suite starts that decide when to stop",
-                          maximum=MAX_ITERATION_RUNS)
-    iteration_steps: int = _field(500, "iterations: step limit of each greedy run",
-                                  maximum=MAX_MSS_STATES)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -131,8 +107,7 @@ class SuiteConfig:
         check_iterations(self)
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
-        for name in ("gamma", "C"):
-            check_real(name, getattr(self, name), 0.0, low_open=True)
+        self.ranking.check()
         if not self.env:  # a user environment's sizes are checked once it is built
             self.check_sizes(3 ** actuator_count(self.domain, self.task))
 
@@ -209,54 +184,46 @@ def _greedy_run(env, policy, seed: int, start, steps: int, kind: str) -> Run:
     return Run(np.array(states), False)
 
 
-def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences, symmetry,
+class SuiteTask(pipeline.Task):
+    """A suite task's parts of the pipeline: the recipe's MSS, greedy runs from the
+    suite's own starts and from near the target to the event, evaluation episodes from the
+    suite's starts (or hanging straight down) scored by the suite's return."""
+
+    rollout_starts = (None, "near_target")  # the suite's seeded starts, near the target
+    # Mirroring doubles every constraint: fewer pairs, within the exact ranker's 6,000.
+    iteration_settings = IterationSettings(local_pairs=1000, global_pairs=1000,
+                                           mss_pairs=800)
+
+    def __init__(self, config: SuiteConfig, env):
+        self.config, self.env, self.seed = config, env, config.seed
+        self.event = event_kind(config)
+        self.world = MuJoCoSimulator.from_env(env, through_task=True)
+        self.symmetry = hook(env.task, "symmetry") if config.mirror else None
+
+    def sequences(self):
+        return suite_sequences(self.env, self.config, self.world)
+
+    def greedy_runs(self, utility, count, seed, start):
+        c = self.config
+        policy = GreedyPolicy(self.env, utility, depth=c.depth, hold=c.hold)
+        return [_greedy_run(self.env, policy, seed + i, start, c.iteration_steps, self.event)
+                for i in range(count)]
+
+    def episodes(self, policy, record, progress):
+        c = self.config
+        starts = (None if c.starts == "suite"
+                  else [hanging_state(c.domain)] * c.episodes)
+        return evaluate(self.env, policy, episodes=c.episodes, seed=c.seed, record=record,
+                        progress=progress, starts=starts)
+
+
+def iterate_suite_utility(env, config: SuiteConfig, ranker, sequences,
                           stop: bool = True) -> list[Iterate]:
     """Rank policy iteration (`diva.iteration`) from the plain utility `ranker`: greedy
     runs from the suite's own seeded starts and from near the target, a fixed held-out
     set of suite starts; seeds drawn from `config.seed` above 2**31."""
-    kind = event_kind(config)
-    rng = np.random.default_rng([config.seed, 1])
-    holdout_seed = ITERATION_SEED + int(rng.integers(2**29))
-
-    def runs(utility, count, seed, start=None):
-        policy = GreedyPolicy(env, utility, depth=config.depth, hold=config.hold)
-        return [_greedy_run(env, policy, seed + i, start, config.iteration_steps, kind)
-                for i in range(count)]
-
-    def rollouts(utility, k):
-        seed = ITERATION_SEED + 2**29 + int(np.random.default_rng([config.seed, 2, k])
-                                        .integers(2**29))
-        half = config.iteration_runs // 2
-        return (runs(utility, half, seed)
-                + runs(utility, config.iteration_runs - half, seed + half, "near_target"))
-
-    def fit(b, w):
-        return make_ranker(config.ranker, gamma=config.gamma, C=config.C,
-                           random_state=config.seed, symmetry=symmetry).fit_pairs(b, w)
-
-    # Mirroring doubles every constraint: fewer pairs, within the exact ranker's 6,000.
-    settings = IterationSettings(runs=config.iteration_runs, holdout=config.holdout,
-                                 local_pairs=1000, global_pairs=1000, mss_pairs=800)
-    return rank_iteration(
-        ranker, mss_pairs(sequences, config.constraints, config.n_pairs, rng),
-        rollouts=rollouts,
-        holdout=lambda utility: runs(utility, config.holdout, holdout_seed), fit=fit,
-        kind=kind, iterations=config.iterations,
-        transitions=sum(len(q) - 1 for q in sequences), settings=settings, rng=rng,
-        stop=stop)
-
-
-@dataclasses.dataclass
-class SuiteArtifacts:
-    """What a suite run learned and did (for recordings): the environment, the fitted
-    utility (None for the hand controller), its sequences, the episodes, the policy."""
-
-    env: object
-    ranker: object
-    sequences: list
-    episodes: list[dict]
-    policy: object
-    history: list | None = None
+    return pipeline.iterate(SuiteTask(config, env), config.ranking, config.iteration,
+                            ranker, sequences, stop=stop)
 
 
 def summarize_suite(episodes: list[dict]) -> dict:
@@ -284,53 +251,52 @@ def make_suite_env(config: SuiteConfig):
     return tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
 
 
+def yardstick(env, config: SuiteConfig):
+    """The policy of a yardstick method of `config` (reward, random, neutral, hand) on
+    `env`: the same actions, look-ahead and starts as DIVA's."""
+    if config.method == "reward":
+        return RewardPlanner(env, depth=config.depth, hold=config.hold)
+    if config.method == "random":
+        return RandomPolicy(env, seed=config.seed)
+    if config.method == "neutral":
+        return NeutralPolicy(env)
+    return EnergyPumpLQR(env)
+
+
 def suite_run(config: SuiteConfig, progress: bool = False, record: bool = False,
-              env=None) -> tuple[dict, SuiteArtifacts]:
+              env=None) -> tuple[dict, pipeline.Artifacts]:
     """Learns a utility on the suite task of `config` and evaluates the greedy policy (or
     runs a yardstick). `env`: the environment `make_suite_env(config)` built, if the
     caller has it (else it is built here). Returns ``(result, artifacts)``; the result is
     JSON-ready: ``{"config", "episodes", "summary", "timings", "utility"}``."""
     if env is None:
         env = make_suite_env(config)
-    t0 = time.perf_counter()
-    ranker, sequences, history, extra = None, [], None, {}
+    task = SuiteTask(config, env)
     if config.method == "diva":
-        world = MuJoCoSimulator.from_env(env, through_task=True)
-        sequences = suite_sequences(env, config, world)
-        symmetry = hook(env.task, "symmetry") if config.mirror else None
-        ranker = make_ranker(config.ranker, gamma=config.gamma, C=config.C,
-                             constraints=config.constraints, n_pairs=config.n_pairs,
-                             random_state=config.seed, symmetry=symmetry).fit(sequences)
-        extra["transitions"] = sum(len(q) - 1 for q in sequences)
-        if config.iterations:
-            history = iterate_suite_utility(env, config, ranker, sequences, symmetry)
-            ranker = best_iterate(history).utility
-            extra = iteration_record(history)
-        policy = GreedyPolicy(env, ranker, depth=config.depth, hold=config.hold)
-    elif config.method == "reward":
-        policy = RewardPlanner(env, depth=config.depth, hold=config.hold)
-    elif config.method == "random":
-        policy = RandomPolicy(env, seed=config.seed)
-    elif config.method == "neutral":
-        policy = NeutralPolicy(env)
+        out = pipeline.run(task, method="diva", ranking=config.ranking,
+                           planning=config.planning, iteration=config.iteration,
+                           record=record, progress=progress)
+        learned, episodes, policy = out.learned, out.episodes, out.policy
+        ranker, sequences, history = learned.chosen, learned.sequences, learned.history
+        extra = learned.record or {"transitions": learned.transitions}
+        timings = {"learn_s": out.timings["learn_s"], "evaluate_s": out.timings["evaluate_s"]}
     else:
-        policy = EnergyPumpLQR(env)
-    t1 = time.perf_counter()
-    starts = (None if config.starts == "suite"
-              else [hanging_state(config.domain)] * config.episodes)
-    episodes = evaluate(env, policy, episodes=config.episodes, seed=config.seed,
-                        record=record, progress=progress, starts=starts)
-    t2 = time.perf_counter()
+        ranker, sequences, history, extra = None, [], None, {}
+        t0 = time.perf_counter()
+        policy = yardstick(env, config)
+        t1 = time.perf_counter()
+        episodes = task.episodes(policy, record, progress)
+        timings = {"learn_s": t1 - t0, "evaluate_s": time.perf_counter() - t1}
     result = {
         "config": {"suite_task": config.name,
                    **dataclasses.asdict(config)},
         "episodes": [{k: e[k] for k in ("seed", "steps", "success", "reached",
                                         "first_success", "return")} for e in episodes],
         "summary": summarize_suite(episodes),
-        "timings": {"learn_s": t1 - t0, "evaluate_s": t2 - t1},
+        "timings": timings,
         "utility": None if ranker is None else {
             "sequences": len(sequences), "states": int(sum(len(s) for s in sequences)),
             "constraints": ranker.n_constraints_},
         **extra,
     }
-    return result, SuiteArtifacts(env, ranker, sequences, episodes, policy, history)
+    return result, pipeline.Artifacts(env, ranker, sequences, episodes, policy, history)

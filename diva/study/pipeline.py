@@ -1,0 +1,250 @@
+"""The DIVA pipeline, composed once: bad behaviour -> MSS -> ranker -> (rank iteration) ->
+(model-free Qutility) -> policy -> evaluation.
+
+Every study runs it: the hill car, the bicycle on either model and the suite are presets
+(a flat config whose stage fields come from `diva.study.sections`) plus a `Task` — the
+parts that know their task: where its MSS come from, which state components the utility
+sees, how a greedy run goes and ends, how an evaluation episode is scored. `run` takes
+both and returns an `Outcome`; `learn` stops after the utility (recordings and figures
+use it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from diva.fast_ranking import make_ranker
+from diva.features import FeatureUtility
+from diva.iteration import (
+    Iterate,
+    IterationSettings,
+    Run,
+    best_iterate,
+    iteration_record,
+    mss_pairs,
+    rank_iteration,
+)
+from diva.lookahead import GreedyPolicy
+from diva.qutility import QPolicy, Qutility
+from diva.study import ITERATION_SEED
+from diva.study.sections import Iteration, ModelFree, Planning, Ranking
+
+
+class Task:
+    """A study's task-specific parts, for `run` and `learn` (override what differs).
+
+    Attributes:
+      seed: the run's seed (the ranker's random state; rank iteration's seeds are drawn
+        from it).
+      env: the dm_control environment the policy acts in (None where there is none, as on
+        Randløv's equations: override `policy` and `episodes` then).
+      features: indices of the state components the utility sees (None: all of them).
+      symmetry: signs of the task's reflection on those components (None: none), ranked
+        when the ranking section says ``mirror``.
+      event: rank iteration's event, "goal" (entering the success region) or "fall".
+      rollout_starts: each iteration's greedy runs are split evenly over these starts
+        (None: the task's own seeded start), in this order, on consecutive seeds.
+      iteration_settings: rank iteration's pair counts and margin (its runs and holdout
+        come from the iteration section).
+      seed_ranges: ``(span, offset)``: held-out runs are seeded at ``ITERATION_SEED +
+        [0, span)``, iteration k's runs at ``ITERATION_SEED + offset + [0, span)``, both
+        drawn from the run's seed.
+    """
+
+    seed: int = 0
+    env = None
+    features: np.ndarray | None = None
+    symmetry: np.ndarray | None = None
+    event: str = "goal"
+    rollout_starts: tuple = (None,)
+    iteration_settings: IterationSettings = IterationSettings()
+    seed_ranges: tuple[int, int] = (2**29, 2**29)
+
+    def sequences(self) -> list[np.ndarray]:
+        """The Murphy state sequences (full state vectors, later worse)."""
+        raise NotImplementedError
+
+    def learned_transitions(self, sequences: list[np.ndarray]) -> int:
+        """Control steps run to produce `sequences`."""
+        return sum(len(q) - 1 for q in sequences)
+
+    def greedy_runs(self, utility, count: int, seed: int, start) -> list[Run]:
+        """`count` runs of the greedy policy on `utility`, seeds ``seed, seed + 1, ...``,
+        from `start` (one of `rollout_starts`), each to the event or a step limit."""
+        raise NotImplementedError
+
+    def qutility_data(self, model_free: ModelFree) -> tuple[list, dict]:
+        """The transitions the Qutility is ranked from, and the `Qutility` keywords the
+        task sets (``n_actions``, ``random_state``, ``features``, a mirror)."""
+        raise NotImplementedError
+
+    def policy(self, utility, qutility, planning: Planning):
+        """The policy evaluated: greedy over `utility`, or over `qutility` if given."""
+        if qutility is not None:
+            return QPolicy(self.env, qutility)
+        return GreedyPolicy(self.env, utility, depth=planning.depth, hold=planning.hold)
+
+    def episodes(self, policy, record: bool, progress: bool) -> list[dict]:
+        """The evaluation episodes of `policy`."""
+        raise NotImplementedError
+
+
+@dataclasses.dataclass
+class Learned:
+    """What `learn` learned.
+
+    Attributes:
+      sequences: the MSS (full states).
+      ranker: the ranker fitted to them (on the task's selected components).
+      utility: `ranker` as a utility of full state vectors.
+      history: the rank-iteration iterates, plain DIVA first (None without iteration).
+      chosen: the utility to act on: `history`'s selected iterate, else `utility`.
+      record: the JSON-ready iteration record (`diva.iteration.iteration_record`), or {}.
+      transitions: control steps run to learn `chosen` (the MSS, and every iteration run).
+      utility_s: seconds spent on the MSS and the plain ranker.
+    """
+
+    sequences: list[np.ndarray]
+    ranker: object
+    utility: object
+    history: list[Iterate] | None
+    chosen: object
+    record: dict
+    transitions: int
+    utility_s: float
+
+
+@dataclasses.dataclass
+class Outcome:
+    """What `run` did: the `Learned` utility, the Qutility (model-free), the policy, the
+    evaluation episodes, seconds per stage, and the transitions used to learn."""
+
+    learned: Learned
+    qutility: Qutility | None
+    policy: object
+    episodes: list[dict]
+    timings: dict
+    transitions: int
+
+
+@dataclasses.dataclass
+class Artifacts:
+    """What a study's run learned and did, for recordings, figures and benchmarks.
+
+    Attributes:
+      env: the environment the run used.
+      ranker: the utility acted on (None for a yardstick): with rank iteration, the
+        iterate selected on the held-out starts.
+      sequences: the MSS it was ranked from.
+      episodes: the evaluation episodes (with ``states`` and ``actions`` if recorded).
+      policy: the policy evaluated (`GreedyPolicy`, `QPolicy`, or a yardstick).
+      history: the rank-iteration iterates, plain DIVA first (None without iteration).
+    """
+
+    env: object
+    ranker: object
+    sequences: list
+    episodes: list[dict]
+    policy: object
+    history: list | None = None
+
+
+def make_utility_ranker(ranking: Ranking, task: Task):
+    """The unfitted ranker of `ranking` on `task`'s components (mirrored if asked)."""
+    symmetry = task.symmetry if ranking.mirror else None
+    return make_ranker(ranking.ranker, gamma=ranking.gamma, C=ranking.C,
+                       constraints=ranking.constraints, n_pairs=ranking.n_pairs,
+                       random_state=task.seed, symmetry=symmetry)
+
+
+def _as_utility(ranker, task: Task):
+    return ranker if task.features is None else FeatureUtility(ranker, task.features)
+
+
+def iterate(task: Task, ranking: Ranking, iteration: Iteration, utility, sequences,
+            stop: bool = True, progress: bool = False) -> list[Iterate]:
+    """Rank policy iteration (`diva.iteration.rank_iteration`) from the plain `utility`
+    ranked from `sequences`: each iteration's greedy runs over `task.rollout_starts`, a
+    fixed held-out set of the task's own starts, seeds as `Task.seed_ranges` says."""
+    rng = np.random.default_rng([task.seed, 1])
+    span, offset = task.seed_ranges
+    holdout_seed = ITERATION_SEED + int(rng.integers(span))
+
+    def rollouts(candidate, k):
+        seed = ITERATION_SEED + offset + int(np.random.default_rng([task.seed, 2, k])
+                                            .integers(span))
+        n, parts = iteration.iteration_runs, len(task.rollout_starts)
+        counts = [n // parts] * (parts - 1) + [n - (parts - 1) * (n // parts)]
+        runs = []
+        for start, count in zip(task.rollout_starts, counts, strict=True):
+            runs += task.greedy_runs(candidate, count, seed, start)
+            seed += count
+        return runs
+
+    def fit(better, worse):
+        return _as_utility(make_utility_ranker(ranking, task).fit_pairs(better, worse), task)
+
+    return rank_iteration(
+        utility, mss_pairs(sequences, ranking.constraints, ranking.n_pairs, rng,
+                           features=task.features),
+        rollouts=rollouts,
+        holdout=lambda candidate: task.greedy_runs(candidate, iteration.holdout,
+                                                   holdout_seed, None),
+        fit=fit, kind=task.event, iterations=iteration.iterations,
+        transitions=task.learned_transitions(sequences),
+        settings=dataclasses.replace(task.iteration_settings, runs=iteration.iteration_runs,
+                                     holdout=iteration.holdout),
+        rng=rng, features=task.features, stop=stop, progress=progress)
+
+
+def learn(task: Task, ranking: Ranking, iteration: Iteration | None = None,
+          progress: bool = False, stop: bool = True) -> Learned:
+    """The MSS of `task`, the utility ranked from them, and — if `iteration` asks for
+    iterations — rank policy iteration from it."""
+    t0 = time.perf_counter()
+    sequences = task.sequences()
+    ranker = make_utility_ranker(ranking, task).fit(
+        sequences if task.features is None else [q[:, task.features] for q in sequences])
+    utility = _as_utility(ranker, task)
+    utility_s = time.perf_counter() - t0
+    history, chosen, record = None, utility, {}
+    transitions = task.learned_transitions(sequences)
+    if iteration is not None and iteration.iterations:
+        history = iterate(task, ranking, iteration, utility, sequences, stop, progress)
+        chosen = best_iterate(history).utility
+        record = iteration_record(history)
+        transitions = record["transitions"]
+    return Learned(sequences, ranker, utility, history, chosen, record, transitions, utility_s)
+
+
+def fit_qutility(task: Task, model_free: ModelFree, utility) -> Qutility:
+    """The Qutility of `model_free` on `task`'s transitions, ranked by the gain of
+    `utility`."""
+    transitions, keywords = task.qutility_data(model_free)
+    qutility = Qutility(n_pairs=model_free.pairs, kappa=model_free.kappa,
+                        gamma=model_free.q_gamma, C=model_free.q_C,
+                        ranker=model_free.q_ranker, **keywords)
+    return qutility.fit(transitions, utility)
+
+
+def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,
+        iteration: Iteration | None = None, model_free: ModelFree | None = None,
+        record: bool = False, progress: bool = False) -> Outcome:
+    """The whole pipeline on `task`: `learn`, then (``method="diva-mf"``) the Qutility,
+    the policy, and its evaluation episodes (with their states if `record`)."""
+    t0 = time.perf_counter()
+    learned = learn(task, ranking, iteration, progress)
+    qutility, transitions = None, learned.transitions
+    if method == "diva-mf":
+        qutility = fit_qutility(task, model_free, learned.chosen)
+        transitions += model_free.transitions
+    policy = task.policy(learned.chosen, qutility, planning)
+    t1 = time.perf_counter()
+    episodes = task.episodes(policy, record, progress)
+    t2 = time.perf_counter()
+    return Outcome(learned, qutility, policy, episodes,
+                   {"utility_s": learned.utility_s, "learn_s": t1 - t0,
+                    "evaluate_s": t2 - t1}, transitions)

@@ -1,0 +1,172 @@
+"""The pipeline's stage settings, declared once: ranking, look-ahead, rank iteration and the
+model-free Qutility.
+
+A study config stays flat — its fields are the `diva` flags, the JSON ``config`` and the
+results store's hash, so that every stored run keeps its key — but its stage fields are not
+written in it: `sections` adds them, each with the study's default, and gives the config
+one property per section that reads the fields back as that section (``config.ranking``
+is a `Ranking`), which is what `diva.study.pipeline` takes::
+
+    @dataclasses.dataclass
+    @sections(ranking=preset(Ranking, gamma=2.0), planning=preset(Planning, hold=20))
+    class MyConfig:
+        episodes: int = config_field(10, "evaluation episodes")
+
+A study leaves out the fields it has no use for (``omit=``; the section's default then
+holds), and may word a flag's help for its task (``help=``) or bound it (``maximum=``).
+"""
+
+import dataclasses
+import inspect
+
+from diva.checks import check_kappa, check_real
+from diva.fast_ranking import RANKERS
+from diva.iteration import EVENTS, MAX_ITERATION_RUNS, MAX_ITERATIONS
+from diva.lookahead import MAX_HOLD
+from diva.ranking import CONSTRAINTS
+from diva.study import config_field
+
+
+def _positive(section, *names: str) -> None:
+    for name in names:
+        check_real(name, getattr(section, name), 0.0, low_open=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class Ranking:
+    """The utility's ranker and the constraints it ranks."""
+
+    ranker: str = config_field("exact", "exact kernel RankSVM, or the Nyström + primal "
+                                        "FastRankSVM (linear in the number of constraints)",
+                               choices=RANKERS)
+    constraints: str = config_field("sampled", "which MSS pairs become ranking constraints",
+                                    choices=CONSTRAINTS)
+    n_pairs: int = config_field(2000, "sampled earlier-later pairs (--constraints sampled)",
+                                flag="rank-pairs")
+    gamma: float = config_field(1.0, "Gaussian kernel width on [0, 1]-scaled states")
+    C: float = config_field(10.0, "cost of a violated ranking constraint")
+    mirror: bool = config_field(False, "also rank the mirror images through the task's "
+                                       "symmetry")
+
+    def check(self) -> None:
+        """Raises `InvalidInputError` for a non-positive gamma or C."""
+        _positive(self, "gamma", "C")
+
+
+@dataclasses.dataclass(frozen=True)
+class Planning:
+    """The planner stage: the greedy look-ahead over the task's action table, each action
+    held `hold` control steps (the tree's size is checked with the task's actions)."""
+
+    depth: int = config_field(1, "look-ahead depth")
+    hold: int = config_field(1, "control steps each look-ahead action is held",
+                             maximum=MAX_HOLD)
+
+
+@dataclasses.dataclass(frozen=True)
+class Iteration:
+    """Rank policy iteration (`diva.iteration`): U improved from the greedy policy's own
+    runs (method 'diva' only)."""
+
+    iterations: int = config_field(0, "rank policy iteration: at most this many "
+                                      "improvements of U from the greedy policy's runs (0: "
+                                      "plain DIVA)", minimum=0, maximum=MAX_ITERATIONS)
+    iteration_runs: int = config_field(8, "iterations: greedy runs per iteration",
+                                       maximum=MAX_ITERATION_RUNS)
+    holdout: int = config_field(4, "iterations: held-out starts that decide when to stop",
+                                maximum=MAX_ITERATION_RUNS)
+    iteration_steps: int = config_field(1000, "iterations: step limit of each greedy run")
+    event: str = config_field("auto", "iterations: what a run's steps count to: goal "
+                                      "(entering the success region), fall (leaving it), "
+                                      "auto (the task's own)", choices=("auto", *EVENTS))
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelFree:
+    """Model-free DIVA (method 'diva-mf'): a Qutility ranked from κ-close transition pairs
+    by the gain of U."""
+
+    transitions: int = config_field(1000, "diva-mf: transitions (s, a, s')")
+    pairs: int = config_field(500, "diva-mf: kappa-close transition pairs")
+    kappa: float = config_field(0.1, "diva-mf: closeness, a fraction of the state "
+                                     "diameter, in (0, 1]", check=check_kappa)
+    q_gamma: float = config_field(5.0, "diva-mf: kernel width of the Qutility")
+    q_C: float = config_field(10.0, "diva-mf: cost of a violated Qutility constraint")
+    q_hold: int = config_field(1, "diva-mf: each transition's action is held this many "
+                                  "control steps and ranked by the gain over them (1: the "
+                                  "paper's late variant, gain over two random actions)",
+                               maximum=MAX_HOLD)
+    q_mirror: bool = config_field(False, "diva-mf: mirror the Qutility through the task's "
+                                         "symmetry (actions reflected with the state)")
+    q_ranker: str = config_field("exact", "diva-mf: the Qutility's ranker (fast: for many "
+                                          "pairs)", choices=RANKERS)
+
+    def check(self) -> None:
+        """Raises `InvalidInputError` for a non-positive q_gamma or q_C."""
+        _positive(self, "q_gamma", "q_C")
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """How one study uses a section: its defaults, the fields it leaves out, and its own
+    wording or bounds of some flags (`preset` builds it)."""
+
+    section: type
+    defaults: dict
+    omit: tuple[str, ...] = ()
+    help: dict = dataclasses.field(default_factory=dict)
+    maximum: dict = dataclasses.field(default_factory=dict)
+
+    def fields(self) -> list[dataclasses.Field]:
+        """The section's fields this study has, in the section's order."""
+        return [f for f in dataclasses.fields(self.section) if f.name not in self.omit]
+
+
+def preset(section: type, *, omit: tuple[str, ...] = (), help: dict | None = None,
+           maximum: dict | None = None, **defaults) -> Preset:
+    """A study's use of `section` (see the module's docstring); raises `TypeError` for a
+    name the section does not have."""
+    names = {f.name for f in dataclasses.fields(section)}
+    for name in (*defaults, *omit, *(help or {}), *(maximum or {})):
+        if name not in names:
+            raise TypeError(f"{section.__name__} has no field {name!r}")
+    return Preset(section, defaults, tuple(omit), dict(help or {}), dict(maximum or {}))
+
+
+def sections(**presets: Preset):
+    """Class decorator, applied below ``@dataclasses.dataclass``: adds the fields of each
+    section preset to a study config (after its own) and a read-only property per section
+    name that returns the section built from the config's fields."""
+
+    def decorate(cls):
+        annotations = dict(inspect.get_annotations(cls))
+        for name, use in presets.items():
+            for field in use.fields():
+                if field.name in annotations:
+                    raise TypeError(f"{cls.__name__}.{field.name} is declared by the "
+                                    f"{use.section.__name__} section")
+                metadata = dict(field.metadata)
+                if field.name in use.help:
+                    metadata["help"] = use.help[field.name]
+                if field.name in use.maximum:
+                    metadata["maximum"] = use.maximum[field.name]
+                annotations[field.name] = field.type
+                setattr(cls, field.name, dataclasses.field(
+                    default=use.defaults.get(field.name, field.default), metadata=metadata))
+            setattr(cls, name, property(_reader(use), doc=f"The config's "
+                                        f"{use.section.__name__} section."))
+        cls.__annotations__ = annotations
+        return cls
+
+    return decorate
+
+
+def _reader(use: Preset):
+    kept = [f.name for f in use.fields()]
+    # Left-out fields hold the study's default for them, else the section's.
+    fixed = {name: value for name, value in use.defaults.items() if name not in kept}
+
+    def read(config):
+        return use.section(**fixed, **{name: getattr(config, name) for name in kept})
+
+    return read
