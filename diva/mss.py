@@ -36,19 +36,35 @@ def _physics_set_state(physics, state) -> None:
 GOAL_TRIES = 100_000  # random states tried for one in the goal region
 
 
-def sample_goal(env, rng: np.random.Generator) -> np.ndarray:
-    """A random state in the goal region of a task without a `goal_state` hook: its
-    `random_state`s (velocities as drawn) until one is a `success`."""
-    task, physics = env.task, env.physics
-    random_state = hook(task, "random_state", needed_for="start='goal'")
-    success = hook(task, "success", needed_for="start='goal'")
-    set_state = hook(task, "set_state", needed_for="start='goal'")
-    for _ in range(GOAL_TRIES):
-        state = random_state(rng)
+def goal_states(physics, draw: Callable[[], np.ndarray], set_state, success, count: int,
+                tries: int) -> list[np.ndarray]:
+    """Up to `count` states from `draw` (at most `tries` drawn) that are a `success` once
+    put on `physics` with `set_state`; the physics is left at the last one tried. The one
+    rejection sampler of the goal region (`sample_goal`; the generic adapter's
+    ``goal_state`` and target)."""
+    found = []
+    for _ in range(tries):
+        state = draw()
         with physics.reset_context():
             set_state(physics, state)
         if success(physics):
-            return state
+            found.append(state)
+            if len(found) == count:
+                break
+    return found
+
+
+def sample_goal(env, rng: np.random.Generator) -> np.ndarray:
+    """A random state in the goal region of a task without a `goal_state` hook: its
+    `random_state`s (velocities as drawn) until one is a `success`."""
+    task = env.task
+    random_state = hook(task, "random_state", needed_for="start='goal'")
+    success = hook(task, "success", needed_for="start='goal'")
+    set_state = hook(task, "set_state", needed_for="start='goal'")
+    found = goal_states(env.physics, lambda: random_state(rng), set_state, success, 1,
+                        GOAL_TRIES)
+    if found:
+        return found[0]
     raise InvalidInputError(f"start='goal': none of {GOAL_TRIES:,} random states is in the "
                             "task's success region")
 

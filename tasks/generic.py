@@ -40,6 +40,7 @@ from dm_control.rl import control
 
 from diva.errors import InvalidInputError
 from diva.hooks import adapter, attach_adapter
+from diva.mss import goal_states
 
 # Model entries an `initialize_episode` may draw per episode (positions of targets, sizes,
 # the point mass's actuation directions); compared across two seeded resets.
@@ -253,20 +254,18 @@ class ModelAdapter:
         return states[np.argmin(np.linalg.norm(scaled - scaled.mean(axis=0), axis=1))]
 
     def _goal_states(self, physics, rng, count: int, at_least: int | None = None):
-        found = []
         saved = physics.get_state().copy()
         saved_parameters = self.state_vector(physics)
         rest = slice(self._nq, self._nq + self._nv + self._na)
+
+        def at_rest():
+            state = self.random_state(rng)
+            state[rest] = 0.0
+            return state
+
         try:
-            for _ in range(_GOAL_TRIES):
-                state = self.random_state(rng)
-                state[rest] = 0.0
-                with physics.reset_context():
-                    self.set_state(physics, state)
-                if self.success(physics):
-                    found.append(state)
-                    if len(found) == count:
-                        break
+            found = goal_states(physics, at_rest, self.set_state, self.success, count,
+                                _GOAL_TRIES)
         finally:
             with physics.reset_context():
                 self.set_state(physics, saved_parameters)

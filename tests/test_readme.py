@@ -15,3 +15,16 @@ def test_ci_runs_exactly_the_readme_test_command():
 
 def test_readme_names_the_demo_command():
     assert "diva demo" in (ROOT / "README.md").read_text()
+
+
+def test_the_readme_python_examples_run_as_written(capsys):
+    # A newcomer copies these blocks in order (later ones use the first one's `env`).
+    import re
+
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    assert len(blocks) >= 3
+    namespace = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), namespace)
+    printed = capsys.readouterr().out
+    assert "'success_rate': 1.0" in printed and "'steps': 2000" in printed

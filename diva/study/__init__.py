@@ -1,10 +1,14 @@
 """The paper's study and what goes beyond it, built on the method in `diva`.
 
-- `hill_car`: the mountain-car experiment (one MSS from the goal, model-based or
-  model-free DIVA, seeded valley starts);
-- `bicycle`: rider-and-bicycle balancing on the MuJoCo model or Randløv's equations;
-- `suite`: dm_control suite tasks (pendulum, cartpole, acrobot), scored by the suite's
-  own episode return;
+- `pipeline`: the one DIVA pipeline (MSS -> ranker -> rank iteration -> Qutility ->
+  policy -> evaluation) over a study's task-specific parts (`pipeline.Task`);
+- `sections`: its stage settings (ranking, planning, iteration, model-free), declared
+  once and added flat to each study's config with the study's defaults;
+- the presets, each a config and a `pipeline.Task`: `hill_car`, the mountain-car
+  experiment (one MSS from the goal, model-based or model-free DIVA, seeded valley
+  starts); `bicycle`, rider-and-bicycle balancing on the MuJoCo model or Randløv's
+  equations; `suite`, any dm_control suite task or user environment, scored by its own
+  episode return beside the yardsticks;
 - `sweep` and `report`: the resumable friction sweep (Fig. 2) and its tables;
 - `fig1`: the hill-car fields and policies (Fig. 1);
 - `oracle`: the hill car's optimum by value iteration.
@@ -47,16 +51,6 @@ def config_field(default, help: str, **metadata):
     ``maximum=`` bound an integer, ``check=`` is a value check, applied by `validate_fields` and by
     the CLI while parsing)."""
     return dataclasses.field(default=default, metadata={"help": help, **metadata})
-
-
-def iterations_field():
-    """The ``iterations`` field of a study config: rank policy iteration (`diva.iteration`),
-    0 for plain DIVA; `check_iterations` ties it to the look-ahead method."""
-    from diva.iteration import MAX_ITERATIONS
-
-    return config_field(0, "rank policy iteration: at most this many improvements of U from "
-                           "the greedy policy's runs (0: plain DIVA)", minimum=0,
-                        maximum=MAX_ITERATIONS)
 
 
 def check_iterations(config) -> None:
