@@ -18,9 +18,22 @@ def _success_hook(env) -> Callable | None:
     return None if success is None else (lambda: bool(success(env.physics)))
 
 
+def policy_step(env, policy, controls: np.ndarray, time_step):
+    """One control step of `policy` on `env`: ``(action, next time step)``, the action an
+    index into `controls` (the action table), or the control vector itself for a policy
+    with ``continuous = True``."""
+    if getattr(policy, "continuous", False):
+        action = np.array(policy(time_step), dtype=float)
+        return action, env.step(action)
+    action = int(policy(time_step))
+    return action, env.step(controls[action])
+
+
 def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
              record: bool = False, progress: bool = False, starts=None) -> list[dict]:
-    """Runs `episodes` episodes of ``policy(time_step) -> action index`` on `env`.
+    """Runs `episodes` episodes of ``policy(time_step) -> action index`` on `env` (or of
+    a policy with ``continuous = True``, e.g. `diva.planning.SamplingPlanner`, returning
+    the control vector itself).
 
     Episode ``i`` reseeds the task's RNG with ``seed + i`` before ``env.reset()``, so each
     episode can be rerun on its own.
@@ -52,6 +65,7 @@ def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
         if len(starts) != episodes:
             raise InvalidInputError(f"starts must give one start per episode ({episodes}), "
                                     f"got {len(starts)}")
+    continuous = bool(getattr(policy, "continuous", False))
     _, controls = action_table(env)
     success = _success_hook(env)
     results = []
@@ -69,8 +83,7 @@ def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
         steps = 0
         first_success = None
         while not time_step.last():
-            action = int(policy(time_step))
-            time_step = env.step(controls[action])
+            action, time_step = policy_step(env, policy, controls, time_step)
             total += float(time_step.reward or 0.0)
             steps += 1
             if first_success is None and success is not None and success():
@@ -87,7 +100,7 @@ def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
                   "return": total}
         if record:
             result["states"] = np.array(states)
-            result["actions"] = np.array(actions, dtype=int)
+            result["actions"] = np.array(actions, dtype=float if continuous else int)
         results.append(result)
     return results
 

@@ -41,7 +41,15 @@ from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import MAX_RUNS, METHODS, check_iterations, parallel, pipeline, validate_fields
 from diva.study import config_field as _field
-from diva.study.sections import Iteration, ModelFree, Planning, Ranking, preset, sections
+from diva.study.sections import (
+    SAMPLING_FIELDS,
+    Iteration,
+    ModelFree,
+    Planning,
+    Ranking,
+    preset,
+    sections,
+)
 from diva.tasks.bicycle import (
     CONTROL_SYMMETRY,
     FALL_TILT,
@@ -66,7 +74,7 @@ MAX_STEPS = 10_000_000  # control steps per episode (28 simulated hours)
                                   "constraints": "which within-MSS pairs become ranking "
                                                  "constraints"},
                    constraints="all", n_pairs=2000, gamma=10.0, C=1.0, mirror=False),
-    planning=preset(Planning, depth=2, hold=1),
+    planning=preset(Planning, omit=SAMPLING_FIELDS, depth=2, hold=1),
     model_free=preset(ModelFree, maximum={"transitions": MAX_MSS_STATES},
                       help={"transitions": "diva-mf: transitions along random-control falls",
                             "q_mirror": "diva-mf: mirror the Qutility (s -> -s with "

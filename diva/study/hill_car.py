@@ -20,13 +20,21 @@ from diva.ranking import RankSVM, check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, METHODS, check_iterations, pipeline, validate_fields
 from diva.study import config_field as _field
-from diva.study.sections import Iteration, ModelFree, Planning, Ranking, preset, sections
+from diva.study.sections import (
+    SAMPLING_FIELDS,
+    Iteration,
+    ModelFree,
+    Planning,
+    Ranking,
+    preset,
+    sections,
+)
 
 
 @dataclasses.dataclass
 @sections(
     ranking=preset(Ranking, omit=("mirror",), gamma=1.0, C=10.0, n_pairs=2000),
-    planning=preset(Planning, omit=("hold",), depth=1),
+    planning=preset(Planning, omit=("hold", *SAMPLING_FIELDS), depth=1),
     model_free=preset(ModelFree, omit=("q_hold", "q_mirror", "q_ranker"),
                       help={"transitions": "diva-mf: (s, a, s') from uniform random states",
                             "pairs": "diva-mf: kappa-close transition pairs (the paper's "

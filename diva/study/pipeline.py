@@ -28,6 +28,7 @@ from diva.iteration import (
     rank_iteration,
 )
 from diva.lookahead import GreedyPolicy
+from diva.planning import SamplingPlanner
 from diva.qutility import QPolicy, Qutility
 from diva.study import ITERATION_SEED
 from diva.study.sections import Iteration, ModelFree, Planning, Ranking
@@ -82,10 +83,11 @@ class Task:
         raise NotImplementedError
 
     def policy(self, utility, qutility, planning: Planning):
-        """The policy evaluated: greedy over `utility`, or over `qutility` if given."""
+        """The policy evaluated: greedy over `qutility` if given, else the planner of
+        `planning` over `utility` (the look-ahead, or a sampling planner)."""
         if qutility is not None:
             return QPolicy(self.env, qutility)
-        return GreedyPolicy(self.env, utility, depth=planning.depth, hold=planning.hold)
+        return make_planner(self.env, utility, planning, self.seed)
 
     def episodes(self, policy, record: bool, progress: bool) -> list[dict]:
         """The evaluation episodes of `policy`."""
@@ -150,6 +152,19 @@ class Artifacts:
     episodes: list[dict]
     policy: object
     history: list | None = None
+
+
+def make_planner(env, utility, planning: Planning, seed: int = 0, objective=None):
+    """The planner of `planning` on `env` scored by `utility`: `GreedyPolicy`, or a
+    `diva.planning.SamplingPlanner` seeded by `seed` (``objective="reward"``: scored by
+    the task's reward instead, the yardstick)."""
+    if planning.planner == "greedy":
+        return GreedyPolicy(env, utility, depth=planning.depth, hold=planning.hold)
+    return SamplingPlanner(env, utility, method=planning.planner, horizon=planning.horizon,
+                           knots=planning.knots, samples=planning.samples,
+                           noise=planning.noise, iterations=planning.plan_iterations,
+                           elites=planning.elites, seed=seed,
+                           objective=objective or planning.plan_score)
 
 
 def make_utility_ranker(ranking: Ranking, task: Task):

@@ -22,7 +22,8 @@ import inspect
 from diva.checks import check_kappa, check_real
 from diva.fast_ranking import RANKERS
 from diva.iteration import EVENTS, MAX_ITERATION_RUNS, MAX_ITERATIONS
-from diva.lookahead import MAX_HOLD
+from diva.lookahead import MAX_HOLD, check_lookahead
+from diva.planning import PLANNERS, check_planner
 from diva.ranking import CONSTRAINTS
 from diva.study import config_field
 
@@ -56,11 +57,41 @@ class Ranking:
 @dataclasses.dataclass(frozen=True)
 class Planning:
     """The planner stage: the greedy look-ahead over the task's action table, each action
-    held `hold` control steps (the tree's size is checked with the task's actions)."""
+    held `hold` control steps, or a sampling planner over continuous controls
+    (`diva.planning`) scored by the same utility."""
 
     depth: int = config_field(1, "look-ahead depth")
     hold: int = config_field(1, "control steps each look-ahead action is held",
                              maximum=MAX_HOLD)
+    planner: str = config_field("greedy", "greedy: the look-ahead over the action table; "
+                                          "sampling: predictive sampling over continuous "
+                                          "controls; cem: the cross-entropy method",
+                                choices=PLANNERS)
+    horizon: int = config_field(50, "sampling/cem: control steps each plan spans")
+    knots: int = config_field(5, "sampling/cem: control vectors per plan (each held an "
+                                 "equal share of the horizon)")
+    samples: int = config_field(32, "sampling/cem: plans rolled out per round")
+    noise: float = config_field(0.5, "sampling/cem: spread of the samples, a fraction of "
+                                     "each actuator's half range",
+                                check=lambda v: check_real("noise", v, 0.0))
+    plan_iterations: int = config_field(3, "cem: sample-and-refit rounds per decision")
+    elites: int = config_field(4, "cem: best plans the Gaussian is refitted to")
+    plan_score: str = config_field("end", "sampling/cem: U at the plan's end, or its mean "
+                                          "along the plan", choices=("end", "path"))
+
+    def check(self, n_actions: int, n_sub_steps: int = 1) -> None:
+        """Raises `InvalidInputError` if the planner's tree or batch is too large for a
+        task with `n_actions` discrete actions."""
+        if self.planner == "greedy":
+            check_lookahead(n_actions, self.depth, self.hold)
+        else:
+            check_planner(self.samples, self.horizon, self.knots, self.plan_iterations,
+                          self.elites if self.planner == "cem" else 1, n_sub_steps)
+
+
+# The sampling planner's fields, for studies that plan with the look-ahead only.
+SAMPLING_FIELDS = ("planner", "horizon", "knots", "samples", "noise", "plan_iterations",
+                   "elites", "plan_score")
 
 
 @dataclasses.dataclass(frozen=True)

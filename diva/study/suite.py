@@ -19,10 +19,9 @@ from diva.baselines.energy_lqr import EnergyPumpLQR
 from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, RewardPlanner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
-from diva.evaluation import evaluate, summarize
+from diva.evaluation import evaluate, policy_step, summarize
 from diva.hooks import hook
 from diva.iteration import Iterate, IterationSettings, Run
-from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
@@ -117,9 +116,9 @@ class SuiteConfig:
         return self.env or f"{self.domain}/{self.task}"
 
     def check_sizes(self, n_actions: int) -> None:
-        """The look-ahead and the ranking constraints within bounds, with `n_actions`
+        """The planner and the ranking constraints within bounds, with `n_actions`
         actions (3 per actuator, every combination); before any work."""
-        check_lookahead(n_actions, self.depth, self.hold)
+        self.planning.check(n_actions)
         lengths = ([self.mss_length] * self.random_mss if self.recipe in ("random", "goal")
                    else [self.mss_length]
                    + [self.push_length] * (n_actions - 1) * bool(self.push_length))
@@ -174,7 +173,7 @@ def _greedy_run(env, policy, seed: int, start, steps: int, kind: str) -> Run:
         set_start(env, start, np.random.default_rng(seed))
     states = [state_vector(env)]
     for _ in range(steps):
-        time_step = env.step(controls[int(policy(time_step))])
+        _, time_step = policy_step(env, policy, controls, time_step)
         states.append(state_vector(env))
         inside = success(env.physics)
         if inside == (kind == "goal"):
@@ -205,7 +204,7 @@ class SuiteTask(pipeline.Task):
 
     def greedy_runs(self, utility, count, seed, start):
         c = self.config
-        policy = GreedyPolicy(self.env, utility, depth=c.depth, hold=c.hold)
+        policy = pipeline.make_planner(self.env, utility, c.planning, c.seed)
         return [_greedy_run(self.env, policy, seed + i, start, c.iteration_steps, self.event)
                 for i in range(count)]
 
@@ -255,6 +254,9 @@ def yardstick(env, config: SuiteConfig):
     """The policy of a yardstick method of `config` (reward, random, neutral, hand) on
     `env`: the same actions, look-ahead and starts as DIVA's."""
     if config.method == "reward":
+        if config.planner != "greedy":
+            return pipeline.make_planner(env, None, config.planning, config.seed,
+                                         objective="reward")
         return RewardPlanner(env, depth=config.depth, hold=config.hold)
     if config.method == "random":
         return RandomPolicy(env, seed=config.seed)

@@ -1,0 +1,86 @@
+"""The sampling planner: its rollouts are real steps, its warm start and seed are exact,
+its sizes are checked before any work."""
+
+import numpy as np
+import pytest
+
+import diva
+from diva import tasks
+from diva.planning import SamplingPlanner, check_planner
+
+
+def _env(domain="cartpole", task="swingup", seed=3):
+    env = tasks.load(domain, task, task_kwargs={"random": seed})
+    env.reset()
+    return env
+
+
+def _distance_utility(states):  # a stand-in utility: any batch function of states
+    return -np.abs(np.asarray(states)).sum(axis=1)
+
+
+def test_rollout_states_equal_real_env_steps_and_leave_the_physics_alone():
+    env = _env()
+    planner = SamplingPlanner(env, _distance_utility, horizon=12, knots=3, samples=4,
+                              nthread=0)
+    plans = np.random.default_rng(0).uniform(-1, 1, size=(4, 3, 1))
+    before = env.physics.get_state().copy()
+    states = planner.rollout(plans)
+    assert np.array_equal(env.physics.get_state(), before)
+    nq, nv = env.physics.model.nq, env.physics.model.nv
+    for control in planner.controls(plans)[2]:  # the third plan, stepped for real
+        env.step(control)
+    final = states[2, -1]
+    assert np.array_equal(final[1:1 + nq], env.physics.data.qpos)
+    assert np.array_equal(final[1 + nq:1 + nq + nv], env.physics.data.qvel)
+
+
+def test_reward_objective_sums_the_rewards_that_env_step_returns():
+    env = _env("point_mass", "easy")
+    planner = SamplingPlanner(env, objective="reward", horizon=8, knots=2, samples=3,
+                              nthread=1)
+    plans = np.random.default_rng(1).uniform(-1, 1, size=(3, 2, 2))
+    scores = planner.scores(plans)
+    real = sum(env.step(c).reward for c in planner.controls(plans)[1])
+    assert scores[1] == pytest.approx(real, rel=1e-12)
+
+
+def test_one_sample_without_noise_keeps_the_shifted_nominal_plan():
+    env = _env()
+    planner = SamplingPlanner(env, _distance_utility, horizon=10, knots=5, samples=1,
+                              noise=0.0, nthread=0)
+    planner.nominal = np.array([[0.9], [-0.4], [0.2], [0.0], [-1.0]])
+    # Knots span 2 steps each: one step on, each knot takes the second step of its own.
+    expected = planner.shifted()
+    assert np.array_equal(expected, planner.nominal)
+    assert np.array_equal(planner.plan(), expected)
+    assert planner(None)[0] == 0.9  # the first control of the kept plan
+
+
+def test_same_seed_same_controls():
+    runs = []
+    for _ in range(2):
+        env = _env()
+        planner = SamplingPlanner(env, _distance_utility, horizon=20, knots=4, samples=8,
+                                  seed=5, method="cem", iterations=2, elites=3, nthread=2)
+        runs.append([env.step(planner(None)).reward for _ in range(4)])
+    assert runs[0] == runs[1]
+
+
+def test_evaluate_steps_a_continuous_policy_and_records_its_controls():
+    env = _env("point_mass", "easy")
+    planner = SamplingPlanner(env, _distance_utility, horizon=5, knots=1, samples=4,
+                              nthread=0)
+    env._step_limit = 6  # a short episode: dm_control counts steps against this
+    (episode,) = diva.evaluate(env, planner, episodes=1, seed=0, record=True)
+    assert episode["actions"].shape == (episode["steps"], 2)
+    assert episode["actions"].dtype == float and np.all(np.abs(episode["actions"]) <= 1)
+
+
+def test_sizes_are_refused_as_a_product_before_any_allocation():
+    with pytest.raises(diva.InvalidInputError, match="physics steps per decision"):
+        check_planner(samples=10_000, horizon=10_000, knots=5, iterations=1, elites=4)
+    with pytest.raises(diva.InvalidInputError, match="knots"):
+        check_planner(samples=8, horizon=5, knots=6, iterations=1, elites=4)
+    with pytest.raises(diva.InvalidInputError, match="elites"):
+        check_planner(samples=8, horizon=50, knots=5, iterations=2, elites=9)
