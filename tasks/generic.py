@@ -21,11 +21,12 @@ them from its MuJoCo model, by `adapt(env)`:
   the tolerance bounds). The region must be found on sampled states, else `adapt` refuses
   the task in one line saying what to declare.
 - ``goal_state(rng)``: a random state inside the success region, at rest (rejection
-  sampling from ``random_state``); ``target_state`` is one such state, fixed by a seed.
+  sampling from ``random_state``), or a declared sampler; ``target_state`` is one such
+  state, fixed by a seed.
 - ``symmetry``: none unless declared.
 
 A per-task declaration overrides any of these by keyword (``adapt(env, success=...,
-target_state=..., symmetry=...)``); the task's own attributes win over all of them
+target_state=..., goal_state=..., symmetry=...)``); the task's own attributes win over all of them
 (`diva.hooks.hook`).
 """
 
@@ -129,7 +130,7 @@ class ModelAdapter:
     module doc). Build it with `adapt`."""
 
     def __init__(self, env, success: Callable | None = None, target_state=None,
-                 symmetry=None, seed: int = 0):
+                 symmetry=None, seed: int = 0, goal_state: Callable | None = None):
         # The measurements below reset the environment under their own seeds: the task's
         # random state, the physics state and the model entries an episode draws are put
         # back afterwards, so that adapting changes no episode and no model.
@@ -138,6 +139,7 @@ class ModelAdapter:
         entries = {field: np.array(getattr(model, field)) for field in EPISODE_FIELDS}
         physics_state = env.physics.get_state().copy()
         try:
+            self._goal_sampler = goal_state
             self._build(env, success, target_state, symmetry, seed)
         finally:
             env.task.random.set_state(random_state)
@@ -240,9 +242,11 @@ class ModelAdapter:
         return bool(self._success(physics))
 
     def goal_state(self, physics, rng: np.random.Generator) -> np.ndarray:
-        """A random state inside the success region, at rest (rejection sampling from
-        `random_state`; raises `InvalidInputError` if none is found). The physics is put
-        back as it was."""
+        """A random state inside the success region: the declared sampler's, else at rest
+        by rejection sampling from `random_state` (raises `InvalidInputError` if none is
+        found; the physics is put back as it was)."""
+        if self._goal_sampler is not None:
+            return np.asarray(self._goal_sampler(physics, rng), dtype=float)
         return self._goal_states(physics, rng, 1)[0]
 
     def _central_goal(self, physics, rng: np.random.Generator) -> np.ndarray:
@@ -316,11 +320,13 @@ def load_factory(factory: str, seed: int = 0):
 
 
 def adapt(env, success: Callable | None = None, target_state=None, symmetry=None,
-          seed: int = 0) -> ModelAdapter:
+          seed: int = 0, goal_state: Callable | None = None) -> ModelAdapter:
     """Gives `env`'s task diva's hooks from its model (`ModelAdapter`), attached to this
-    task instance; returns the adapter. Raises `InvalidInputError` when no goal region is
-    known (no `success` given and the reward is never 1 at rest)."""
+    task instance; returns the adapter. `goal_state`: ``(physics, rng) -> state``, a
+    sampler of the goal region (default: rejection sampling at rest). Raises
+    `InvalidInputError` when no goal region is known (no `success` given and the reward is
+    never 1 at rest)."""
     built = ModelAdapter(env, success=success, target_state=target_state, symmetry=symmetry,
-                         seed=seed)
+                         seed=seed, goal_state=goal_state)
     attach_adapter(env.task, built)
     return built

@@ -27,7 +27,7 @@ import functools
 
 import numpy as np
 from dm_control import suite
-from dm_control.suite import acrobot, cartpole, pendulum
+from dm_control.suite import acrobot, cartpole, hopper, pendulum, walker
 
 from diva.errors import InvalidInputError
 from diva.hooks import register_adapter
@@ -156,6 +156,56 @@ TASKS = (("pendulum", "swingup"), ("cartpole", "balance"), ("cartpole", "swingup
          ("acrobot", "swingup"), ("acrobot", "swingup_sparse"))
 
 
+# Standing tasks, adapted from their model with three declarations the generic adapter
+# cannot find by itself (their reward is 1 only exactly upright): the goal region is the
+# task's own standing terms, the target the model's standing pose (qpos0) at rest, and goal
+# states that pose perturbed (joint angles ~ N(0, 0.05 rad), velocities ~ N(0, 0.1)).
+_POSE_NOISE, _SPEED_NOISE = 0.05, 0.1
+_COS_25_DEGREES = float(np.cos(np.deg2rad(25)))
+
+
+def _walker_standing(physics) -> bool:
+    # walker.py's standing term is 1 from _STAND_HEIGHT up; its upright term is graded.
+    return bool(physics.torso_height() >= walker._STAND_HEIGHT
+                and physics.torso_upright() >= _COS_25_DEGREES)
+
+
+def _hopper_standing(physics) -> bool:
+    # hopper.py's standing term: 1 while the torso is 0.6 to 2 m above the foot.
+    return bool(hopper._STAND_HEIGHT <= physics.height() <= 2.0)
+
+
+def _standing_declaration(success):
+    def declare(env) -> dict:
+        model = env.physics.model
+        target = np.concatenate([model.qpos0, np.zeros(model.nv + model.na)])
+
+        def goal_state(physics, rng):
+            saved = physics.get_state().copy()
+            try:
+                for _ in range(1000):
+                    state = target.copy()
+                    state[:model.nq] += rng.normal(0.0, _POSE_NOISE, model.nq)
+                    state[model.nq:model.nq + model.nv] = rng.normal(0.0, _SPEED_NOISE,
+                                                                     model.nv)
+                    with physics.reset_context():
+                        physics.set_state(state[:model.nq + model.nv + model.na])
+                    if success(physics):
+                        return state
+            finally:
+                with physics.reset_context():
+                    physics.set_state(saved)
+            raise InvalidInputError("no perturbed standing pose is in the standing region")
+
+        return {"success": success, "target_state": target, "goal_state": goal_state}
+    return declare
+
+
+# Declarations for suite tasks the generic adapter takes with their help.
+DECLARED = {("walker", "stand"): _standing_declaration(_walker_standing),
+            ("hopper", "stand"): _standing_declaration(_hopper_standing)}
+
+
 # Straight down at rest, in each domain's state vector (the acrobot's elbow angle is
 # relative to the upper arm, so its lower arm hangs straight at elbow 0).
 _HANGING = {"pendulum": (-np.pi, 0.0), "cartpole": (0.0, -np.pi, 0.0, 0.0),
@@ -201,8 +251,9 @@ def load(domain: str, task: str, task_kwargs=None, environment_kwargs=None):
             raise InvalidInputError(f"{domain}/{task}: {error}") from None
         raise
     if not has_hooks(env.task):
+        declare = DECLARED.get((domain, task))
         try:
-            adapt(env)
+            adapt(env, **({} if declare is None else declare(env)))
         except InvalidInputError as error:
             raise InvalidInputError(f"{domain}/{task}: {error}") from None
     return env

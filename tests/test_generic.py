@@ -209,3 +209,23 @@ def test_goal_starts_without_a_goal_state_hook_are_drawn_until_one_is_a_success(
         with env.physics.reset_context():
             set_state(env.physics, sequence[0])
         assert success(env.physics)
+
+
+@pytest.mark.parametrize("domain", ["walker", "hopper"])
+def test_standing_tasks_are_adapted_with_their_declared_standing_region(domain):
+    if domain == "walker":  # its reward is 1 only exactly upright: alone, refused
+        with pytest.raises(InvalidInputError, match="declare the goal"):
+            ModelAdapter(suite.load(domain, "stand", task_kwargs={"random": 0}))
+    env = tasks.load(domain, "stand", task_kwargs={"random": 4})
+    env.reset()
+    state_vector, set_state = hook(env.task, "state_vector"), hook(env.task, "set_state")
+    success, goal_state = hook(env.task, "success"), hook(env.task, "goal_state")
+    before = env.physics.get_state().copy()
+    goals = [goal_state(env.physics, np.random.default_rng(k)) for k in range(5)]
+    np.testing.assert_array_equal(env.physics.get_state(), before)  # sampling left it
+    for state in [hook(env.task, "target_state"), *goals]:
+        with env.physics.reset_context():
+            set_state(env.physics, state)
+        np.testing.assert_allclose(state_vector(env.physics), state, atol=1e-12)  # wrapped
+        assert success(env.physics)
+    assert not np.array_equal(goals[0], goals[1])

@@ -84,3 +84,33 @@ def test_sizes_are_refused_as_a_product_before_any_allocation():
         check_planner(samples=8, horizon=5, knots=6, iterations=1, elites=4)
     with pytest.raises(diva.InvalidInputError, match="elites"):
         check_planner(samples=8, horizon=50, knots=5, iterations=2, elites=9)
+
+
+def test_walker_stand_runs_the_pipeline_with_the_sampling_planner_and_records(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from diva.hooks import hook
+    from diva.study.suite import SuiteConfig, suite_run
+    from diva.tasks.suite import DECLARED
+    from diva.viz.recording import record_suite
+
+    assert ("walker", "stand") in DECLARED
+    config = SuiteConfig(domain="walker", task="stand", recipe="goal", random_mss=10,
+                         mss_length=50, n_pairs=200, planner="sampling", horizon=4, knots=2,
+                         samples=4, episodes=1, seed=1)
+    result, artifacts = suite_run(config, record=True)
+    env = artifacts.env
+    # Every MSS starts standing (and ends on leaving the standing region).
+    standing = hook(env.task, "success")
+    for sequence in artifacts.sequences:
+        with env.physics.reset_context():
+            hook(env.task, "set_state")(env.physics, sequence[0])
+        assert standing(env.physics)
+    (episode,) = artifacts.episodes
+    assert episode["actions"].shape == (1000, 6) and result["summary"]["episodes"] == 1
+    path = record_suite(tmp_path / "walker.rrd", result, artifacts)
+    rows: dict = {}
+    for chunk in RrdReader(str(path)).store().stream().to_chunks():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    assert rows["/episode/0/control/right_hip"] == 1 + 1000  # its series style, 1000 steps
+    assert rows["/world/torso"] == 1001  # the walker drawn from its model, every step

@@ -301,9 +301,16 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
         for i in range(states.shape[1]):
             name = names[i] if names is not None else f"state_{i}"
             _series(recording, f"episode/{k}/{name}", states[:, i], dt, f"{name} {k}", colour)
-        _series(recording, f"episode/{k}/action", episode["actions"], dt,
-                f"action {k} ({', '.join(f'{i}: {n}' for i, n in enumerate(action_names))})",
-                colour)
+        actions = episode["actions"]
+        if actions.ndim == 2:  # a sampling planner's controls: one series per actuator
+            for j in range(actions.shape[1]):
+                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) or f"u{j}"
+                _series(recording, f"episode/{k}/control/{name}", actions[:, j], dt,
+                        f"{name} {k}", colour)
+        else:
+            _series(recording, f"episode/{k}/action", actions, dt,
+                    f"action {k} ({', '.join(f'{i}: {n}' for i, n in enumerate(action_names))})",
+                    colour)
     if episodes and hook(env.task, "set_state") is not None:
         log_body_poses(recording, model, *poses_from_states(env, episodes[0]["states"]), dt)
     if bounds is not None:  # a 2-D state: the utility field
