@@ -114,3 +114,11 @@ def test_walker_stand_runs_the_pipeline_with_the_sampling_planner_and_records(tm
         rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
     assert rows["/episode/0/control/right_hip"] == 1 + 1000  # its series style, 1000 steps
     assert rows["/world/torso"] == 1001  # the walker drawn from its model, every step
+
+
+def test_a_plan_too_large_for_the_tasks_physics_steps_is_one_line_before_work(cli_error):
+    # 3,000 x 1,000 passes alone; the walker's 10 physics steps per control step do not.
+    code, err = cli_error(["suite", "walker", "stand", "--planner", "sampling", "--samples",
+                           "3000", "--horizon", "1000"])
+    assert code == 2 and err.count("\n") == 1
+    assert "x 10 physics steps is 30,000,000 physics steps per decision" in err

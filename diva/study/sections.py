@@ -85,8 +85,10 @@ class Planning:
         if self.planner == "greedy":
             check_lookahead(n_actions, self.depth, self.hold)
         else:
-            check_planner(self.samples, self.horizon, self.knots, self.plan_iterations,
-                          self.elites if self.planner == "cem" else 1, n_sub_steps)
+            cem = self.planner == "cem"
+            check_planner(self.samples, self.horizon, self.knots,
+                          self.plan_iterations if cem else 1, self.elites if cem else 1,
+                          n_sub_steps)
 
 
 # The sampling planner's fields, for studies that plan with the look-ahead only.

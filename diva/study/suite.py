@@ -12,6 +12,7 @@ import dataclasses
 import time
 
 import numpy as np
+from dm_control.rl import control
 
 from diva import tasks
 from diva.actions import action_table, state_vector
@@ -241,13 +242,18 @@ def summarize_suite(episodes: list[dict]) -> dict:
 def make_suite_env(config: SuiteConfig):
     """The environment of `config` — the suite task, or the user's factory — with diva's
     hooks; raises `InvalidInputError` (one line) for a task whose goal region is not
-    known, or whose look-ahead is too large, before any work."""
+    known, or whose planner is too large, before any work."""
     config.validate()
     if config.env:
         env = tasks.load_factory(config.env, seed=config.seed)
         config.check_sizes(len(action_table(env)[0]))
-        return env
-    return tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
+    else:
+        env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
+    # A sampling plan's physics steps, with the task's own physics steps per control step.
+    config.planning.check(len(action_table(env)[0]),
+                          control.compute_n_steps(env.control_timestep(),
+                                                  env.physics.timestep()))
+    return env
 
 
 def yardstick(env, config: SuiteConfig):
