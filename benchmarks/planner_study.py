@@ -67,7 +67,7 @@ def swingups() -> str:
             "steps). *Sampling*: predictive sampling over continuous controls (32 plans of "
             "50 control steps, 5 knots, noise 0.5 of the half range, warm-started from the "
             "shifted best plan), scored by U at the plan's end or by its mean along the "
-            "plan (`--plan-score path`).\n\n"
+            "plan (`--plan-score path`: U at the end of each knot's 10 steps, averaged).\n\n"
             "| command | return (mean ± sd) | reached / held | ms per decision | wall s |\n"
             "|---|---|---|---|---|\n" + "\n".join(rows) + "\n" + _machine())
 

@@ -15,8 +15,9 @@ and samples again). Here the objective is the utility U:
   ``samples - 1`` plans around it (Gaussian, ``noise`` times the half range; the nominal
   itself is sample 0), rolls all out from the current state in one `mujoco.rollout` call
   (a persistent thread pool), and scores each by U at its end (``objective="end"``), by the
-  mean of U over its control steps (``"path"``), or — the reward planner, the yardstick —
-  by the task's own reward summed over them (``"reward"``);
+  mean of U at the ends of its knots' shares (``"path"``: U along the plan, `knots`
+  states of it), or — the reward planner, the yardstick — by the task's own reward summed
+  over every control step (``"reward"``);
 - ``method="cem"`` repeats sample-and-refit `iterations` times around the mean of the
   `elites` best;
 - it returns the first control of the best plan (`continuous` policies: `diva.evaluate`
@@ -128,6 +129,7 @@ class SamplingPlanner:
         self._dt = float(model.opt.timestep)
         # Knot k of a plan covers control steps [k H / K, (k + 1) H / K).
         self._knot_of_step = (np.arange(self.horizon) * self.knots) // self.horizon
+        self._knot_ends = np.flatnonzero(np.diff(self._knot_of_step, append=self.knots))
         self._states_fn = hook(env.task, "state_vectors") if model.na == 0 else None
         self._state_fn = hook(env.task, "state_vector")
 
@@ -214,9 +216,10 @@ class SamplingPlanner:
         n, horizon, size = states.shape
         if self.objective == "end":
             return self.utility(self.state_vectors(states[:, -1]))
-        if self.objective == "path":
-            values = self.utility(self.state_vectors(states.reshape(n * horizon, size)))
-            return np.asarray(values, dtype=float).reshape(n, horizon).mean(axis=1)
+        if self.objective == "path":  # U at the end of each knot's share, averaged
+            ends = states[:, self._knot_ends]
+            values = self.utility(self.state_vectors(ends.reshape(-1, size)))
+            return np.asarray(values, dtype=float).reshape(n, self.knots).mean(axis=1)
         task = self.env.task
         rewards = self._each(states.reshape(n * horizon, size),
                              lambda physics: float(task.get_reward(physics)),

@@ -122,3 +122,23 @@ def test_a_plan_too_large_for_the_tasks_physics_steps_is_one_line_before_work(cl
                            "3000", "--horizon", "1000"])
     assert code == 2 and err.count("\n") == 1
     assert "x 10 physics steps is 30,000,000 physics steps per decision" in err
+
+
+def test_path_score_is_the_mean_utility_at_the_end_of_each_knots_share():
+    env = _env()
+    planner = SamplingPlanner(env, _distance_utility, horizon=7, knots=3, samples=2,
+                              objective="path", nthread=0)
+    plans = np.random.default_rng(2).uniform(-1, 1, size=(2, 3, 1))
+    score = planner.scores(plans)[0]
+    ends = []
+    for t, control in enumerate(planner.controls(plans)[0]):
+        env.step(control)
+        if t in (2, 4, 6):  # knots cover steps [0, 3), [3, 5), [5, 7)
+            ends.append(hook_state(env))
+    assert score == pytest.approx(np.mean(_distance_utility(np.array(ends))), rel=1e-12)
+
+
+def hook_state(env):
+    from diva.hooks import hook
+
+    return hook(env.task, "state_vector")(env.physics)

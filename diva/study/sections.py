@@ -77,7 +77,8 @@ class Planning:
     plan_iterations: int = config_field(3, "cem: sample-and-refit rounds per decision")
     elites: int = config_field(4, "cem: best plans the Gaussian is refitted to")
     plan_score: str = config_field("end", "sampling/cem: U at the plan's end, or its mean "
-                                          "along the plan", choices=("end", "path"))
+                                          "along the plan (at the end of each knot's share)",
+                                   choices=("end", "path"))
 
     def check(self, n_actions: int, n_sub_steps: int = 1) -> None:
         """Raises `InvalidInputError` if the planner's tree or batch is too large for a

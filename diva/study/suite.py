@@ -2,8 +2,9 @@
 
 `suite_run` runs `diva.study.pipeline` on a suite task (a preset: `SuiteConfig` and
 `SuiteTask`): Murphy sequences from near the task's target (the neutral fall, and each
-other action held constant) -> RankSVM -> greedy look-ahead through the suite's own
-physics -> evaluation episodes from the suite's starts (or from hanging
+other action held constant; or random actions from random or goal states) -> RankSVM ->
+greedy look-ahead (or a sampling planner over continuous controls, `diva.planning`)
+through the suite's own physics -> evaluation episodes from the suite's starts (or from hanging
 straight down), reporting the suite's episode return beside success reached/held. The
 hand-made `EnergyPumpLQR` runs on the same actions as the reference (``method="hand"``).
 """
