@@ -17,6 +17,9 @@ import numpy as np
 import rerun as rr
 
 _PLANE_HALF = 50.0  # m: half-width drawn for an infinite (size 0) plane
+# m: at most this half-width drawn for a finite plane. The viewer frames the whole scene
+# at first, so the suite walker's 500 m floor strip would leave its 1.3 m body unseen.
+_MAX_PLANE_HALF = 5.0
 
 
 def _colour(model, geom: int) -> np.ndarray:
@@ -30,7 +33,8 @@ def _primitive(model, geom: int, colour: np.ndarray):
     size = model.geom_size[geom]
     solid = rr.components.FillMode.Solid
     if kind == mujoco.mjtGeom.mjGEOM_PLANE:
-        half = [size[0] or _PLANE_HALF, size[1] or _PLANE_HALF, 0.001]
+        half = [min(size[0], _MAX_PLANE_HALF) or _PLANE_HALF,
+                min(size[1], _MAX_PLANE_HALF) or _PLANE_HALF, 0.001]
         return rr.Boxes3D(half_sizes=[half], centers=[[0, 0, -0.001]], colors=[colour],
                           fill_mode=solid)
     if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
