@@ -89,8 +89,9 @@ def standing() -> str:
             start = time.perf_counter()
             result, _ = suite_run(config)
             s = result["summary"]
+            used = f"{result['transitions']:,}" if "transitions" in result else "—"
             rows.append(f"| `{command(config)}` | {s['mean_return']:.0f} ± {s['sd_return']:.0f}"
-                        f" | {s['reached']}/{s['held']} | {result.get('transitions', 0):,} | "
+                        f" | {s['reached']}/{s['held']} | {used} | "
                         f"{time.perf_counter() - start:.0f} |")
     return ("\n## Standing up the walker and the hopper\n\n"
             "Made by `python benchmarks/planner_study.py standing`. `dm_control.suite` "
