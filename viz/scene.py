@@ -18,7 +18,7 @@ import rerun as rr
 
 _PLANE_HALF = 50.0  # m: half-width drawn for an infinite (size 0) plane
 # m: at most this half-width drawn for a finite plane. The viewer frames the whole scene
-# at first, so the suite walker's 500 m floor strip would leave its 1.3 m body unseen.
+# at first, so the suite walker's 500 m floor strip left its 1.3 m body unseen.
 _MAX_PLANE_HALF = 5.0
 
 
@@ -33,10 +33,17 @@ def _primitive(model, geom: int, colour: np.ndarray):
     size = model.geom_size[geom]
     solid = rr.components.FillMode.Solid
     if kind == mujoco.mjtGeom.mjGEOM_PLANE:
-        half = [min(size[0], _MAX_PLANE_HALF) or _PLANE_HALF,
-                min(size[1], _MAX_PLANE_HALF) or _PLANE_HALF, 0.001]
-        return rr.Boxes3D(half_sizes=[half], centers=[[0, 0, -0.001]], colors=[colour],
-                          fill_mode=solid)
+        half = np.array([min(size[0], _MAX_PLANE_HALF) or _PLANE_HALF,
+                         min(size[1], _MAX_PLANE_HALF) or _PLANE_HALF])
+        # A long plane is drawn as its piece nearest the world origin, where the bodies
+        # start (the suite walker's floor is a 500 m strip centred 248 m down the x axis).
+        rotation = np.empty(9)
+        mujoco.mju_quat2Mat(rotation, model.geom_quat[geom])
+        origin = rotation.reshape(3, 3).T @ -model.geom_pos[geom]  # in the plane's frame
+        room = np.where(size[:2] > 0, np.maximum(size[:2] - half, 0.0), np.inf)
+        centre = np.clip(origin[:2], -room, room)
+        return rr.Boxes3D(half_sizes=[[*half, 0.001]], centers=[[*centre, -0.001]],
+                          colors=[colour], fill_mode=solid)
     if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
         return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[colour], fill_mode=solid)
     if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
