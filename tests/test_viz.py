@@ -1,3 +1,4 @@
+import mujoco
 import numpy as np
 import pytest
 from rerun.chunk import RrdReader
@@ -191,3 +192,18 @@ def test_a_recording_is_renamed_into_place_when_complete(tmp_path, capsys):
     assert out.index("success 100% of 2 episodes") < out.index(f"rerun recording: {path}")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
     assert has_blueprint(path) and "/phase/utility" in entity_rows(path)
+
+
+def test_a_long_floor_is_drawn_where_the_bodies_are():
+    # The suite walker's floor is a 500 m strip whose centre is 248 m down the x axis.
+    from dm_control import suite
+
+    from diva.viz.scene import _primitive
+
+    model = suite.load("walker", "stand").physics.model.ptr
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    box = _primitive(model, floor, np.array([255, 255, 255, 255], dtype=np.uint8))
+    centre = box.centers.as_arrow_array().to_pylist()[0]
+    world_x = model.geom_pos[floor][0] + centre[0]
+    half = box.half_sizes.as_arrow_array().to_pylist()[0][0]
+    assert world_x - half <= 0.0 <= world_x + half  # the drawn piece covers the origin
