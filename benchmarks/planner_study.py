@@ -16,13 +16,13 @@ suite's reward, and the random policy.
 """
 
 import argparse
-import dataclasses
 import platform
 import sys
 import time
 
 import mujoco
 import numpy as np
+from suite_study import command  # the same `diva suite` line the suite pages print
 
 from diva.planning import SamplingPlanner
 from diva.study import pipeline
@@ -31,19 +31,6 @@ from diva.study.suite import SuiteConfig, SuiteTask, make_suite_env, suite_run
 SWINGUPS = (("cartpole", "swingup"), ("acrobot", "swingup"))
 PLANNERS = ({"planner": "greedy"}, {"planner": "sampling"},
             {"planner": "sampling", "plan_score": "path"})
-
-
-def command(config: SuiteConfig) -> str:
-    """The `diva suite` command line of `config` (its non-default fields)."""
-    base = SuiteConfig()
-    parts = [f"diva suite {config.domain} {config.task}"]
-    for field in dataclasses.fields(config):
-        value = getattr(config, field.name)
-        if field.name in ("domain", "task") or value == getattr(base, field.name):
-            continue
-        parts.append("--" + field.metadata.get("flag", field.name.replace("_", "-"))
-                     + f" {value}")
-    return " ".join(parts)
 
 
 def swingups() -> str:
