@@ -198,11 +198,12 @@ class SuiteTask(pipeline.Task):
     def __init__(self, config: SuiteConfig, env):
         self.config, self.env, self.seed = config, env, config.seed
         self.event = event_kind(config)
-        self.world = MuJoCoSimulator.from_env(env, through_task=True)
         self.symmetry = hook(env.task, "symmetry") if config.mirror else None
 
     def sequences(self):
-        return suite_sequences(self.env, self.config, self.world)
+        # The environment's own step, built here: a yardstick never needs it.
+        world = MuJoCoSimulator.from_env(self.env, through_task=True)
+        return suite_sequences(self.env, self.config, world)
 
     def greedy_runs(self, utility, count, seed, start):
         c = self.config
