@@ -94,7 +94,10 @@ def check_output_file(name: str, path) -> Path:
     empty, not a folder, no component over 255 bytes, the nearest existing folder above
     it a writable folder — by creating and removing a temporary file in it)."""
     text = _path_text(name, path, "file")
-    target = Path(text)
+    target = Path(text)  # Path drops a trailing separator: a folder's name, not a file's
+    if text.endswith(tuple(sep for sep in (os.sep, os.altsep) if sep)):
+        raise InvalidInputError(f"{name} {text!r} ends with a path separator: a folder, "
+                                "not a file")
     if target.is_dir():
         raise InvalidInputError(f"{name} {text!r} is a folder, not a file")
     if target.exists() and not os.access(target, os.W_OK):

@@ -297,10 +297,9 @@ def _sweep(args) -> int:
     _check_backend(args)
     jobs = friction_jobs(parse_frictions(args.frictions), parse_methods(args.methods),
                          args.runs, args.sarsa_episodes)
-    print(f"diva: sweep {args.kind}: {len(jobs)} runs -> {args.db} ({args.backend})",
-          file=sys.stderr)
     summary = run_sweep(jobs, db=args.db, sweep=args.kind, backend=args.backend,
-                        address=args.address, n_jobs=args.jobs, progress=not args.json)
+                        address=args.address, n_jobs=args.jobs, progress=not args.json,
+                        echo=_echo)
     if args.json:
         json.dump(summary, sys.stdout)
         sys.stdout.write("\n")
@@ -308,6 +307,11 @@ def _sweep(args) -> int:
         print(f"{summary['ran']} runs done, {summary['skipped']} already in {summary['db']}, "
               f"{summary['wall_s']:.0f} s")
     return 0
+
+
+def _echo(line: str) -> None:
+    """A progress line on stderr."""
+    print(f"diva: {line}", file=sys.stderr)
 
 
 def _check_backend(args) -> None:
@@ -326,7 +330,7 @@ def _reproduce(args) -> int:
     _check_backend(args)
     result = reproduce(args.out, args.db, quick=args.quick, n_jobs=args.jobs,
                        backend=args.backend, address=args.address, progress=not args.json,
-                       echo=lambda line: print(f"diva: {line}", file=sys.stderr))
+                       echo=_echo)
     if args.json:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")
@@ -382,8 +386,7 @@ def _report(args) -> int:
     check_output_folder("--out", args.out)
     result: dict = {"out": str(args.out)}
     if not args.no_sweep:
-        print(f"diva: report: reading {args.db} ...", file=sys.stderr)
-        written = write_report(db=args.db, out=args.out, oracle=args.oracle)
+        written = write_report(db=args.db, out=args.out, oracle=args.oracle, echo=_echo)
         result.update(written)
         if not args.json:
             print(f"wrote {written['figure']} and {written['table']} ({written['runs']} runs)")

@@ -56,6 +56,71 @@ def prepare(tmp: Path) -> None:
         connection.execute(schema)
         connection.commit()
         connection.close()
+    prepare_stores(tmp)
+
+
+_ROW = {"config_hash": "0123456789abcdef", "seed": 0, "sweep": "friction", "method": "diva",
+        "friction": 0.01, "config": "{}", "metrics": '{"steps": 120, "success": true}',
+        "steps": 120, "success": 1, "wall_s": 1.0, "versions": "{}",
+        "finished_at": "2026-01-01 00:00:00"}
+
+
+def our_store(path: Path, rows: int = 1, sql: str = "", **change) -> Path:
+    """A store of ours (made by `ResultStore`) holding `rows` runs, each `_ROW` with
+    `change` applied, then `sql` run on it."""
+    from diva.study.store import ResultStore
+
+    ResultStore(path).close()
+    connection = sqlite3.connect(path)
+    with connection:
+        for i in range(rows):
+            row = {**_ROW, "config_hash": f"{i:016x}", **change}
+            connection.execute(f"INSERT INTO runs VALUES ({','.join('?' * len(row))})",
+                               tuple(row.values()))
+        if sql:
+            connection.executescript(sql)
+    connection.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    connection.close()
+    return path
+
+
+def stray_wal(folder: Path) -> Path:
+    """A good store with another database's ``-wal`` file beside it."""
+    folder.mkdir()
+    other = sqlite3.connect(folder / "other.sqlite")
+    other.execute("PRAGMA journal_mode=WAL")
+    other.execute("PRAGMA wal_autocheckpoint=0")
+    with other:
+        other.execute("CREATE TABLE z (x)")
+    with other:
+        other.execute("INSERT INTO z VALUES (1)")
+    wal = (folder / "other.sqlite-wal").read_bytes()
+    other.close()
+    store = our_store(folder / "good.sqlite")
+    Path(f"{store}-wal").write_bytes(wal)
+    return store
+
+
+def prepare_stores(tmp: Path) -> None:
+    """Stores of ours malformed in one way each, and other files where a store goes."""
+    stray_wal(tmp / "stray")
+    (tmp / "empty.sqlite").write_bytes(b"")
+    connection = sqlite3.connect(tmp / "view.sqlite")
+    connection.execute("CREATE VIEW v AS SELECT 1 AS x")
+    connection.close()
+    our_store(tmp / "text_metrics.sqlite", metrics="not json")
+    our_store(tmp / "text_config.sqlite", config="{config")
+    our_store(tmp / "text_steps.sqlite", steps="many")
+    our_store(tmp / "null_metrics.sqlite", metrics="null")
+    our_store(tmp / "empty_metrics.sqlite", metrics="{}")
+    our_store(tmp / "trigger.sqlite", sql="CREATE TRIGGER t AFTER INSERT ON runs BEGIN "
+                                          "DELETE FROM runs; END;")
+    corrupted = our_store(tmp / "corrupted.sqlite", rows=400)
+    data = bytearray(corrupted.read_bytes())
+    page = int.from_bytes(data[16:18], "big")
+    data[3 * page: 4 * page] = np.random.default_rng(1).bytes(page)  # header intact
+    corrupted.write_bytes(bytes(data))
+    os.mkfifo(tmp / "fifo.sqlite")
 
 
 _SWEEP = ("sweep", "friction", "--runs", "1", "--frictions", "0.01", "--methods", "diva")
@@ -96,6 +161,37 @@ CASES = (
     Case("database", (*_SWEEP, "--db", ":memory:"), "in-memory"),
     Case("database", ("report", "--db", "{tmp}/missing.sqlite", "--out", "{tmp}/r"),
          "no results database"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/stray/good.sqlite"),
+         "not a diva-rl results database"),
+    Case("database", ("report", "--db", "{tmp}/stray/good.sqlite", "--out", "{tmp}/r"),
+         "not a diva-rl results database"),
+    Case("database", ("report", "--db", "{tmp}/empty.sqlite", "--out", "{tmp}/r"),
+         "empty file"),
+    Case("database", ("report", "--db", "{tmp}/view.sqlite", "--out", "{tmp}/r"),
+         "not a diva-rl results database"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/view.sqlite"), "not a diva-rl results database"),
+    Case("database", ("report", "--db", "{tmp}/text_metrics.sqlite", "--out", "{tmp}/r"),
+         "run row 1 has metrics that are not JSON"),
+    Case("database", ("report", "--db", "{tmp}/text_config.sqlite", "--out", "{tmp}/r"),
+         "run row 1 has config that are not JSON"),
+    Case("database", ("report", "--db", "{tmp}/text_steps.sqlite", "--out", "{tmp}/r"),
+         "run row 1 has steps 'many'"),
+    Case("database", ("report", "--db", "{tmp}/null_metrics.sqlite", "--out", "{tmp}/r"),
+         "not a JSON object"),
+    Case("database", ("report", "--db", "{tmp}/empty_metrics.sqlite", "--out", "{tmp}/r"),
+         "disagree"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/trigger.sqlite"), "schema differs from ours"),
+    Case("database", ("report", "--db", "{tmp}/corrupted.sqlite", "--out", "{tmp}/r"),
+         "integrity check"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/corrupted.sqlite"), "integrity check"),
+    Case("database", ("reproduce", "--quick", "--out", "{tmp}/o", "--db",
+                      "{tmp}/corrupted.sqlite"), "integrity check"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/fifo.sqlite"), "not a regular file"),
+    Case("database", ("reproduce", "--quick", "--out", "{tmp}/o", "--db",
+                      "{tmp}/fifo.sqlite"), "not a regular file"),
+    Case("database", ("report", "--db", "{tmp}/fifo.sqlite", "--out", "{tmp}/r"),
+         "not a regular file"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/new/"), "ends with"),
     # Sizes, refused before allocating.
     Case("size", ("sweep", "friction", "--frictions", "0:0.05:1e-9", "--db", "{tmp}/s.sqlite"),
          "more than the 10,000 allowed"),

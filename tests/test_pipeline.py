@@ -14,8 +14,8 @@ from diva.study.bicycle import BicycleConfig, default_variant
 from diva.study.hill_car import HillCarConfig
 from diva.study.reproduce import FULL, bicycle_jobs
 from diva.study.sections import Iteration, Planning, Ranking, preset, sections
+from diva.study.store import ResultStore
 from diva.study.suite import SuiteConfig
-from diva.study.sweep import ResultStore
 
 DOCS_STORE = Path(__file__).parent.parent / "docs" / "results.sqlite"
 

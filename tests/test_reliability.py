@@ -4,6 +4,7 @@ malformed saved utilities one error type, and interrupted sweeps lose nothing.""
 import os
 import shutil
 import signal
+import sqlite3
 import subprocess
 import sys
 import textwrap
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bad_inputs import CASES, api_cases, prepare, utility_files, zip_bomb
+from bad_inputs import CASES, api_cases, our_store, prepare, stray_wal, utility_files, zip_bomb
 
 import diva
 import diva.saved
@@ -35,6 +36,7 @@ def test_cli_case(case, scratch, cli_error, capsys):
         return
     lines = [line for line in err.splitlines() if line.startswith("diva: error")]
     assert code == 2 and len(lines) == 1 and case.message in lines[0], err
+    assert err.strip() == lines[0]  # no start line before the refusal: nothing began
     assert "Traceback" not in err
     assert time.perf_counter() - start < 5.0  # refused before any work
 
@@ -48,10 +50,46 @@ def test_refused_database_inputs_are_left_untouched(scratch, cli_error):
         assert not Path(f"{scratch / name}-wal").exists()
 
 
+@pytest.mark.parametrize("command", ("sweep", "report"))
+def test_a_stray_wal_beside_a_good_store_is_refused_and_nothing_changes(tmp_path, cli_error,
+                                                                        command):
+    store = stray_wal(tmp_path / "stray")
+    files = sorted(tmp_path.rglob("*"))
+    before = {path: path.read_bytes() for path in files if path.is_file()}
+    args = (["sweep", "friction", "--runs", "1", "--frictions", "0.01", "--methods", "diva"]
+            if command == "sweep" else ["report", "--out", str(tmp_path / "r")])
+    code, err = cli_error([*args, "--db", str(store)])
+    assert code == 2 and "tables" not in err and "table z" in err, err
+    assert sorted(tmp_path.rglob("*")) == files  # no -shm, no report folder
+    assert {path: path.read_bytes() for path in before} == before
+
+
+def test_a_store_and_its_wal_left_by_a_killed_writer_are_recovered(tmp_path):
+    from diva.study.store import ResultStore
+
+    db = our_store(tmp_path / "runs.sqlite", rows=2)
+    writer = sqlite3.connect(db)  # a writer that dies with its rows only in the -wal
+    writer.execute("PRAGMA wal_autocheckpoint=0")
+    with writer:
+        writer.execute("UPDATE runs SET seed = 7 WHERE rowid = 1")
+    wal = Path(f"{db}-wal")
+    saved = wal.read_bytes(), db.read_bytes()
+    writer.close()  # (closing checkpoints: put the killed writer's files back)
+    db.write_bytes(saved[1])
+    wal.write_bytes(saved[0])
+    store = ResultStore(db, readonly=True)
+    assert sorted(row["seed"] for row in store.rows()) == [0, 7]
+    store.close()
+    assert (wal.read_bytes(), db.read_bytes()) == saved  # read from a private copy
+    store = ResultStore(db)
+    assert sorted(seed for _, seed in store.finished()) == [0, 7]
+    store.close()
+
+
 def test_report_reads_a_committed_database_without_leaving_files(tmp_path):
     db = Path(__file__).parent.parent / "docs" / "results.sqlite"
     before = db.read_bytes()
-    from diva.study.sweep import ResultStore
+    from diva.study.store import ResultStore
 
     store = ResultStore(db, readonly=True)
     assert len(store.rows()) > 0
@@ -61,7 +99,7 @@ def test_report_reads_a_committed_database_without_leaving_files(tmp_path):
 
 
 def test_our_database_is_marked(tmp_path):
-    from diva.study.sweep import APPLICATION_ID, ResultStore
+    from diva.study.store import APPLICATION_ID, ResultStore
 
     store = ResultStore(tmp_path / "runs.sqlite")
     assert store.connection.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
@@ -189,7 +227,7 @@ def _without_root_override() -> list[str]:
 def test_read_only_folder_and_database_are_refused_before_work(tmp_path):
     folder = tmp_path / "ro"
     folder.mkdir()
-    from diva.study.sweep import ResultStore
+    from diva.study.store import ResultStore
 
     ResultStore(folder / "runs.sqlite").close()
     (folder / "runs.sqlite").chmod(0o444)

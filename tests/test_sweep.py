@@ -5,7 +5,8 @@ import pytest
 
 import diva.study.sweep as sweep
 from diva.study.report import write_report
-from diva.study.sweep import Job, ResultStore, friction_jobs, parse_frictions, parse_methods
+from diva.study.store import ResultStore
+from diva.study.sweep import Job, friction_jobs, parse_frictions, parse_methods
 
 
 def fake_run_job(job):

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.stats import mannwhitneyu
 
 from diva.errors import InvalidInputError
-from diva.study.sweep import DEFAULT_DB, ResultStore
+from diva.study.store import DEFAULT_DB, ResultStore
 
 
 def series_label(row: dict) -> str:
@@ -132,11 +132,12 @@ def optimality_table(rows: list[dict], grid=(341, 281)) -> str:
 
 def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
                  oracle: bool = False, grid: tuple[int, int] = (341, 281), jobs=None,
-                 command: str | None = None) -> dict:
+                 command: str | None = None, echo=None) -> dict:
     """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out` (with `oracle`,
     also the optimality ratios against the value-iteration oracle on `grid`). With
     `jobs`, only their runs are reported, and every one must be stored; `command` names
-    the command in the page (default: the `diva report` one)."""
+    the command in the page (default: the `diva report` one); `echo(line)` hears a
+    start line once the rows are read."""
     from diva.viz import figures
 
     path = Path(db)
@@ -147,6 +148,9 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
         store.close()
     if not rows:
         raise InvalidInputError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
+    if echo is not None:
+        echo(f"report: {len(rows)} runs of sweep {sweep!r} read from {path}"
+             + (" (and the oracle solved per friction, about a minute)" if oracle else ""))
     stats = sweep_statistics(rows)
     out = Path(out)
     marks = {m: significant_frictions(stats, m) for m in ("diva", "diva-mf", "diva-iter")}

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from diva.checks import check_output_folder
+from diva.study.store import ResultStore
 from diva.study.sweep import (
     METHODS,
-    ResultStore,
     check_reachable,
     config_hash,
     friction_jobs,

@@ -15,43 +15,22 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
 import platform
 import socket
-import sqlite3
 import time
-import urllib.parse
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
 
-from diva.checks import check_int, check_output_file
+from diva.checks import check_int
 from diva.errors import InvalidInputError
 from diva.study import MAX_JOBS, MAX_RUNS, parallel
 from diva.study import METHODS as DIVA_METHODS
+from diva.study.store import DEFAULT_DB, ResultStore
 
 METHODS = (*DIVA_METHODS, "diva-iter", "sarsa")
 ITERATIONS = 3  # diva-iter: at most this many rank policy iterations (docs/rank_iteration.md)
-DEFAULT_DB = "diva-sweeps.sqlite"
-
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS runs (
-    config_hash TEXT NOT NULL,
-    seed INTEGER NOT NULL,
-    sweep TEXT NOT NULL,
-    method TEXT NOT NULL,
-    friction REAL NOT NULL,
-    config TEXT NOT NULL,
-    metrics TEXT NOT NULL,
-    steps INTEGER NOT NULL,
-    success INTEGER NOT NULL,
-    wall_s REAL NOT NULL,
-    versions TEXT NOT NULL,
-    finished_at TEXT NOT NULL,
-    PRIMARY KEY (config_hash, seed)
-)
-"""
 
 
 def config_hash(config: dict) -> str:
@@ -216,160 +195,6 @@ def _versions() -> dict:
             "python": platform.python_version()}
 
 
-APPLICATION_ID = 0x44495641  # "DIVA": PRAGMA application_id of our databases
-SCHEMA_VERSION = 1  # PRAGMA user_version: the `runs` table below
-_COLUMNS = ("config_hash", "seed", "sweep", "method", "friction", "config", "metrics", "steps",
-            "success", "wall_s", "versions", "finished_at")
-_SQLITE_MAGIC = b"SQLite format 3\x00"
-
-
-def _check_database_file(path, readonly: bool) -> Path:
-    """The database path, checked before any work: a file (not in memory, not a folder),
-    writable where results will be written, an SQLite file if it exists, not truncated."""
-    text = os.fspath(path) if isinstance(path, (str, os.PathLike)) else None
-    if not text:
-        raise InvalidInputError(f"--db must be a file path, got {path!r}")
-    if text == ":memory:" or text.startswith("file:"):
-        raise InvalidInputError(f"--db must be a file on disk, got {text!r} (an in-memory or "
-                                "URI database would lose the results)")
-    target = Path(text)
-    if readonly:
-        if not target.exists():
-            raise InvalidInputError(f"no results database at {text!r}; run `diva sweep` first")
-        if not target.is_file():
-            raise InvalidInputError(f"--db {text!r} is not a file")
-    else:
-        check_output_file("--db", target)
-    if target.exists():
-        with open(target, "rb") as file:
-            head = file.read(100)
-        size = target.stat().st_size
-        if head and not head.startswith(_SQLITE_MAGIC):
-            raise InvalidInputError(f"--db {text!r} is not an SQLite database")
-        if head:
-            page_size = int.from_bytes(head[16:18], "big")
-            page_size = 65536 if page_size == 1 else page_size
-            pages = int.from_bytes(head[28:32], "big")
-            if len(head) < 100 or size < pages * page_size:
-                raise InvalidInputError(f"--db {text!r} is a truncated SQLite file ({size} "
-                                        f"bytes, its header says {pages * page_size})")
-    return target
-
-
-class ResultStore:
-    """The SQLite file of finished runs, marked as ours (``PRAGMA application_id`` and
-    ``user_version``); a database of anything else is refused, never written to.
-
-    Args:
-      path: the database file (created if missing, unless `readonly`).
-      readonly: open for reading only (`report`): nothing is written, and no ``-wal`` /
-        ``-shm`` files are left beside a database that had none.
-    """
-
-    def __init__(self, path: str | Path = DEFAULT_DB, readonly: bool = False):
-        self.path = _check_database_file(path, readonly)
-        self.readonly = readonly
-        try:
-            self.connection = self._connect()
-            self._check_ours()
-        except sqlite3.DatabaseError as error:
-            raise InvalidInputError(f"--db {str(self.path)!r} is not a usable SQLite database "
-                                    f"({error})") from None
-
-    def _connect(self) -> sqlite3.Connection:
-        if not self.readonly:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            connection = sqlite3.connect(self.path, timeout=60.0)
-            connection.execute("PRAGMA busy_timeout=60000")
-            return connection
-        uri = "file:" + urllib.parse.quote(str(self.path.absolute())) + "?mode=ro"
-        wal = Path(f"{self.path}-wal")
-        with open(self.path, "rb") as file:
-            header = file.read(20)
-        if len(header) == 20 and header[18] == 2 and not wal.exists():
-            # A WAL-mode file with no writer: reading it as immutable creates no -wal/-shm.
-            uri += "&immutable=1"
-        return sqlite3.connect(uri, uri=True, timeout=60.0)
-
-    def _check_ours(self) -> None:
-        connection = self.connection
-        app_id = connection.execute("PRAGMA application_id").fetchone()[0]
-        version = connection.execute("PRAGMA user_version").fetchone()[0]
-        tables = sorted(name for (name,) in connection.execute(
-            "SELECT name FROM sqlite_master WHERE type = 'table'"))
-        columns = tuple(row[1] for row in connection.execute("PRAGMA table_info(runs)"))
-        where = f"--db {str(self.path)!r}"
-        if app_id == APPLICATION_ID:
-            if version != SCHEMA_VERSION or columns != _COLUMNS:
-                raise InvalidInputError(f"{where} is a diva-rl database of schema version "
-                                        f"{version}; this diva-rl reads version {SCHEMA_VERSION}")
-        elif app_id != 0 or (tables and (tables != ["runs"] or columns != _COLUMNS)):
-            raise InvalidInputError(
-                f"{where} is not a diva-rl results database (application_id {app_id}, tables "
-                f"{tables}); refusing to use it")
-        if self.readonly:
-            return
-        # Ours, new, or written before databases were marked: mark it, and prove it can be
-        # written before any run starts.
-        try:
-            connection.execute("PRAGMA journal_mode=WAL")
-            with connection:
-                connection.execute(_SCHEMA)
-                connection.execute(f"PRAGMA application_id={APPLICATION_ID}")
-                connection.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
-        except sqlite3.OperationalError as error:
-            raise InvalidInputError(f"{where} cannot be written ({error})") from None
-
-    def close(self) -> None:
-        """Closes the connection."""
-        self.connection.close()
-
-    def finished(self) -> set[tuple[str, int]]:
-        """The (configuration hash, seed) keys of the stored runs."""
-        rows = self.connection.execute("SELECT config_hash, seed FROM runs")
-        return {(h, s) for h, s in rows}
-
-    def add(self, sweep: str, job: Job, metrics: dict, versions: dict) -> None:
-        """Writes one finished run atomically (ignored if that run is already stored)."""
-        with self.connection:  # one transaction: the row is there whole or not at all
-            self.connection.execute(
-                "INSERT OR IGNORE INTO runs VALUES (?,?,?,?,?,?,?,?,?,?,?,datetime('now'))",
-                (job.config_hash(), job.seed, sweep, job.method, job.friction,
-                 json.dumps(job.config(), sort_keys=True), json.dumps(metrics),
-                 int(metrics["steps"]), int(bool(metrics["success"])),
-                 float(metrics["wall_s"]), json.dumps(versions)))
-
-    def rows(self, sweep: str | None = None, keys: bool = False) -> list[dict]:
-        """The stored runs (of one sweep, if given), with their metrics and configurations
-        (and with `keys`, their ``config_hash``)."""
-        query = ("SELECT method, friction, seed, steps, success, metrics, config, config_hash "
-                 "FROM runs")
-        args: tuple = ()
-        if sweep is not None:
-            query += " WHERE sweep = ?"
-            args = (sweep,)
-        rows = []
-        for m, f, s, st, ok, js, cfg, key in self.connection.execute(query, args):
-            row = {"method": m, "friction": f, "seed": s, "steps": st, "success": bool(ok),
-                   "metrics": json.loads(js), "config": json.loads(cfg)}
-            if keys:
-                row["config_hash"] = key
-            rows.append(row)
-        return rows
-
-    def job_rows(self, jobs, sweep: str) -> list[dict]:
-        """The stored row of each job of `sweep`, in the jobs' order (without its key);
-        raises `InvalidInputError` if any is missing."""
-        stored = {(row.pop("config_hash"), row["seed"]): row
-                  for row in self.rows(sweep, keys=True)}
-        found = [stored.get((job.config_hash(), job.seed)) for job in jobs]
-        missing = sum(row is None for row in found)
-        if missing:
-            raise InvalidInputError(f"the database {str(self.path)!r} lacks {missing} of the "
-                                    f"{len(found)} runs of sweep {sweep!r}")
-        return found
-
-
 def _local(jobs: list[Job], n_jobs: int) -> Iterator[tuple[Job, dict]]:
     from joblib import delayed
 
@@ -443,8 +268,9 @@ def _ray(jobs: list[Job], address: str | None, n_jobs: int) -> Iterator[tuple[Jo
 
 def run_sweep(jobs: list[Job], db: str | Path = DEFAULT_DB, sweep: str = "friction",
               backend: str = "local", address: str | None = None, n_jobs: int = -1,
-              progress: bool = False) -> dict:
-    """Runs the jobs not yet in `db` and stores each as it finishes. Returns counts."""
+              progress: bool = False, echo=None) -> dict:
+    """Runs the jobs not yet in `db` and stores each as it finishes. Returns counts.
+    `echo(line)`, if given, hears the start line, once the inputs have been checked."""
     if backend not in ("local", "ray"):
         raise InvalidInputError(f"backend must be 'local' or 'ray', got {backend!r}")
     if backend == "ray" and address:
@@ -453,6 +279,9 @@ def run_sweep(jobs: list[Job], db: str | Path = DEFAULT_DB, sweep: str = "fricti
     try:
         done = store.finished()
         todo = [job for job in jobs if (job.config_hash(), job.seed) not in done]
+        if echo is not None:
+            echo(f"sweep {sweep}: {len(jobs)} runs ({len(jobs) - len(todo)} already stored) "
+                 f"-> {store.path} ({backend})")
         versions = _versions()
         start = time.perf_counter()
         stream = _local(todo, n_jobs) if backend == "local" else _ray(todo, address, n_jobs)
