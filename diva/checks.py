@@ -36,7 +36,7 @@ def check_real(name: str, value, low: float = -math.inf, high: float = math.inf,
             left, right = "(" if low_open else "[", ")" if high_open else "]"
             where = f"in {left}{low:g}, {high:g}{right}"
         raise InvalidInputError(f"{name} must be a finite number {where}, got {value!r}")
-    return float(value)
+    return float(value) + 0.0  # -0.0 becomes 0.0: it passed a [0, x] check as 0, so it is 0
 
 
 def check_time_limit(value) -> float:

@@ -55,7 +55,7 @@ def _finite_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return value
+    return value + 0.0  # -0 is 0 (numpy's ranges tell the two apart)
 
 
 MAX_WORKERS = 1024  # local worker processes
@@ -587,9 +587,24 @@ def _on_sigterm(signum, frame):
     raise _Terminated
 
 
+def _values_with_a_dash(argv: list[str]) -> list[str]:
+    """``--flag -x`` as ``--flag=-x``: argparse takes ``-inf`` or ``-5x10`` after a flag for
+    another flag ("expected one argument"); `diva` has no short option but ``-h``, so such a
+    token can only be the flag's value, and its own check then judges it."""
+    out: list[str] = []
+    for token in argv:
+        if (out and out[-1].startswith("--") and "=" not in out[-1] and len(token) > 1
+                and token.startswith("-") and not token.startswith("--") and token != "-h"):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv=None) -> int:
     """Entry point of the `diva` console script."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(_values_with_a_dash(argv))
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main_thread else None
     try:

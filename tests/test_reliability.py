@@ -1,6 +1,7 @@
 """Bad input gets one line and exit 2 before any work (the cases of tests/bad_inputs.py),
 malformed saved utilities one error type, and interrupted sweeps lose nothing."""
 
+import json
 import os
 import shutil
 import signal
@@ -8,6 +9,7 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -245,3 +247,90 @@ def test_read_only_folder_and_database_are_refused_before_work(tmp_path):
             assert time.perf_counter() - start < 20.0  # refused before any run
     finally:
         folder.chmod(0o755)
+
+
+_RAY_SWEEP = textwrap.dedent("""
+    import json, os, sys, time
+    import diva.study.sweep as sweep
+
+    class Slow:  # defined here, so that Ray ships it by value to its workers
+        def __init__(self, seed):
+            self.seed = seed
+        def run(self):
+            time.sleep(0.2)
+            return {"seed": self.seed}
+
+    def listening(root):
+        children = {}
+        for entry in os.listdir("/proc"):
+            try:
+                with open(f"/proc/{entry}/stat") as file:
+                    parent = int(file.read().rsplit(")", 1)[1].split()[1])
+                children.setdefault(parent, []).append(int(entry))
+            except (OSError, ValueError, IndexError):
+                pass
+        pids, todo = set(), [root]
+        while todo:
+            pid = todo.pop()
+            pids.add(pid)
+            todo.extend(children.get(pid, []))
+        inodes = set()
+        for pid in pids:
+            try:
+                for fd in os.listdir(f"/proc/{pid}/fd"):
+                    link = os.readlink(f"/proc/{pid}/fd/{fd}")
+                    if link.startswith("socket:["):
+                        inodes.add(link[8:-1])
+            except OSError:
+                pass
+        found = []
+        for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+            with open(table) as file:
+                for line in file.readlines()[1:]:
+                    fields = line.split()
+                    if fields[3] == "0A" and fields[9] in inodes:  # LISTEN
+                        found.append(fields[1].rsplit(":", 1)[0])
+        return found
+
+    stream = sweep._ray([Slow(0), Slow(1)], None, 1)
+    next(stream)  # one job done: the instance is up, its workers started
+    import ray
+    gcs = ray.get_runtime_context().gcs_address
+    sweep.check_reachable(gcs)  # a live GCS passes the address check
+    print(json.dumps(listening(os.getpid())))
+    list(stream)
+""")
+_LOOPBACK = {"0100007F", "00000000000000000000000001000000",  # 127.0.0.1, ::1
+             "0000000000000000FFFF00000100007F"}  # ::ffff:127.0.0.1
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="reads Linux's /proc")
+def test_a_local_ray_sweep_listens_on_loopback_only():
+    pytest.importorskip("ray")
+    done = subprocess.run([sys.executable, "-c", _RAY_SWEEP], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    addresses = json.loads(done.stdout.strip().splitlines()[-1])
+    assert len(addresses) >= 3  # the GCS, the raylet, the workers...
+    assert set(addresses) <= _LOOPBACK, addresses
+
+
+def test_an_address_where_no_ray_server_answers_is_refused_quickly():
+    import http.server
+
+    from diva.study.sweep import check_reachable
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        start = time.perf_counter()
+        with pytest.raises(diva.InvalidInputError, match="not a Ray"):
+            check_reachable(f"127.0.0.1:{server.server_port}")
+        assert time.perf_counter() - start < 6.0
+    finally:
+        server.shutdown()
+    for address in ("auto", "localhost:abc", "not an address", "127.0.0.1:0", ":80",
+                    "ray://host:99999"):
+        with pytest.raises(diva.InvalidInputError, match="host:port"):
+            check_reachable(address)

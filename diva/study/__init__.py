@@ -65,6 +65,8 @@ def validate_fields(config) -> None:
     `InvalidInputError`."""
     for field in dataclasses.fields(config):
         value = getattr(config, field.name)
+        if isinstance(value, float) and value == 0.0:
+            setattr(config, field.name, 0.0)  # -0.0 passes [0, x] checks as 0: make it 0
         if "check" in field.metadata:
             field.metadata["check"](value)
         elif "choices" in field.metadata:

@@ -15,6 +15,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import platform
 import socket
 import time
@@ -204,19 +205,34 @@ def _local(jobs: list[Job], n_jobs: int) -> Iterator[tuple[Job, dict]]:
     yield from parallel((delayed(run)(job) for job in jobs), n_jobs, ordered=False)
 
 
+_HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
+
+
 def check_reachable(address: str, timeout: float = 5.0) -> None:
-    """Raises `InvalidInputError` if nothing answers at a ``host:port`` (or
-    ``ray://host:port``) Ray address within `timeout` seconds (Ray itself retries for
-    minutes). Other forms (``auto``) are left to Ray."""
+    """Raises `InvalidInputError` unless `address` is ``host:port`` or ``ray://host:port``
+    and a gRPC server (Ray's GCS or its client server) answers there within `timeout`
+    seconds: Ray itself retries a silent or foreign server for minutes. The check opens an
+    HTTP/2 connection and waits for the server's SETTINGS frame, as every gRPC server sends
+    one first."""
     target = address.removeprefix("ray://")
     host, sep, port = target.rpartition(":")
-    if not sep or not port.isdigit():
-        return
+    host = host.removeprefix("[").removesuffix("]")  # [::1]:6379
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise InvalidInputError(f"--address must be host:port or ray://host:port (the Ray "
+                                f"head's GCS or client port), got {address!r}")
+    where = f"--address {address}"
     try:
-        socket.create_connection((host or "127.0.0.1", int(port)), timeout=timeout).close()
+        with socket.create_connection((host, int(port)), timeout=timeout) as connection:
+            connection.sendall(_HTTP2_PREFACE)
+            frame = connection.recv(9)
+    except TimeoutError:
+        raise InvalidInputError(f"{where}: the server there does not answer as a Ray (gRPC) "
+                                f"server within {timeout:g} s") from None
     except OSError as error:
-        raise InvalidInputError(f"--address {address}: no Ray cluster answers there "
+        raise InvalidInputError(f"{where}: no Ray cluster answers there "
                                 f"({error.strerror or error})") from None
+    if len(frame) < 9 or frame[3] != 4:  # an HTTP/2 frame header of type SETTINGS
+        raise InvalidInputError(f"{where}: the server there is not a Ray (gRPC) server")
 
 
 def _runtime_env() -> dict | None:
@@ -237,6 +253,36 @@ def _runtime_env() -> dict | None:
     return None
 
 
+# Ray serves its gRPC ports on every interface unless its node address is loopback, and it
+# takes loopback only where its "clusters" switch is off (the default on macOS and
+# Windows). A local instance serves this machine alone, so nothing of it should listen
+# beyond: the switch is turned off while it starts (its processes inherit it).
+_RAY_CLUSTER_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _init_local_ray(ray, n_jobs: int) -> None:
+    """Starts a local Ray instance listening on loopback only, without its dashboard."""
+    from ray._private import ray_constants
+
+    previous = os.environ.get(_RAY_CLUSTER_SWITCH), ray_constants.ENABLE_RAY_CLUSTER
+    os.environ[_RAY_CLUSTER_SWITCH] = "0"
+    ray_constants.ENABLE_RAY_CLUSTER = False  # read when the node address is chosen
+    try:
+        ray.init(num_cpus=None if n_jobs < 1 else n_jobs, include_dashboard=False,
+                 log_to_driver=False)
+    finally:
+        if previous[0] is None:
+            os.environ.pop(_RAY_CLUSTER_SWITCH)
+        else:
+            os.environ[_RAY_CLUSTER_SWITCH] = previous[0]
+        ray_constants.ENABLE_RAY_CLUSTER = previous[1]
+    node = ray.util.get_node_ip_address()
+    if node not in ("127.0.0.1", "::1"):
+        ray.shutdown()
+        raise InvalidInputError(f"the local Ray instance chose the node address {node}, "
+                                "not loopback; refusing to run on it")
+
+
 def _run(job) -> dict:
     return job.run()
 
@@ -252,8 +298,7 @@ def _ray(jobs: list[Job], address: str | None, n_jobs: int) -> Iterator[tuple[Jo
         if address:
             ray.init(address=address, log_to_driver=False, runtime_env=_runtime_env())
         else:
-            ray.init(num_cpus=None if n_jobs < 1 else n_jobs, include_dashboard=False,
-                     log_to_driver=False)
+            _init_local_ray(ray, n_jobs)
     remote = ray.remote(_run)
     try:
         pending = {remote.remote(job): job for job in jobs}
