@@ -254,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     oracle.add_argument("--friction", type=_finite_float, default=0.01,
                         help="the hill car's friction, in [0, 0.05]")
     oracle.add_argument("--grid", default="341x281", help="positions x speeds")
-    oracle.add_argument("--episodes", type=_positive_int, default=20,
+    oracle.add_argument("--episodes", type=_int_at_least(1, MAX_RUNS), default=20,
                         help="seeded valley starts to report the optimal steps from")
     oracle.add_argument("--seed", type=_SEED, default=0,
                         help="seed of the first valley start (default 0)")

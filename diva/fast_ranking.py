@@ -25,7 +25,7 @@ from sklearn.kernel_approximation import Nystroem
 
 from diva.checks import check_choice
 from diva.ranking import RankSVM
-from diva.saved import check_shapes, read_npz, read_params
+from diva.saved import SavedUtilityError, check_count, check_shapes, read_npz, read_params
 
 
 class FastRankSVM(RankSVM):
@@ -118,6 +118,10 @@ class FastRankSVM(RankSVM):
                      coef=(data["coef"].shape, (k,)),
                      scale_offset=(data["scale_offset"].shape, (d,)),
                      scale_factor=(data["scale_factor"].shape, (d,)))
+        ranker._check_loaded("FastRankSVM", k, d, data)
+        if np.any(data["component_indices"] < 0):
+            raise SavedUtilityError("FastRankSVM: component_indices holds negative indices")
+        check_count("FastRankSVM", "n_iter", data["n_iter"], 0, 2**31 - 1)
         m = Nystroem(gamma=float(ranker.gamma), n_components=k,
                      random_state=ranker.random_state)
         m.components_ = components

@@ -25,9 +25,12 @@ except ImportError as error:  # pragma: no cover - the message is the point
         from error
 
 from diva import tasks
+from diva.checks import check_int, check_real
 from diva.errors import InvalidInputError
 from diva.tasks.bicycle import FALL_TILT
-from diva.tasks.randlov import HANDLEBAR_LIMIT, RandlovBicycle
+from diva.tasks.randlov import HANDLEBAR_LIMIT, MAX_NOISE, RandlovBicycle
+
+MAX_EPISODE_STEPS = 10_000_000  # steps of 0.01 s before truncation (28 simulated hours)
 
 
 def make_dm_control(domain: str, task: str, render_mode: str | None = None, **task_kwargs):
@@ -57,8 +60,8 @@ class RandlovBicycleEnv(gymnasium.Env):
                 f"diva/RandlovBicycle-v0 renders nothing (render_modes: none), got "
                 f"render_mode={render_mode!r}; render diva/Bicycle-v0, the MuJoCo bicycle")
         self.render_mode = render_mode
-        self.noise = noise
-        self.max_steps = int(max_steps)
+        self.noise = check_real("noise (m)", noise, 0.0, MAX_NOISE)
+        self.max_steps = check_int("max_steps", max_steps, 1, MAX_EPISODE_STEPS)
         self.action_space = spaces.Discrete(5)
         high = np.array([HANDLEBAR_LIMIT, np.pi / 2, np.inf, np.inf])
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)

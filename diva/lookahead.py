@@ -19,17 +19,28 @@ Utility = Callable[[np.ndarray], np.ndarray]
 
 MAX_LEAVES = 100_000  # action sequences scored per decision (5 actions: depth <= 7)
 MAX_HOLD = 100_000  # control steps per look-ahead action (MuJoCo counts steps in an int)
+# Physics steps one decision may simulate (the sampling planner's bound too): about a
+# minute of MuJoCo stepping on one core, where a default decision takes milliseconds.
+MAX_DECISION_STEPS = 20_000_000
 
 
-def check_lookahead(n_actions: int, depth, hold) -> tuple[int, int]:
+def check_lookahead(n_actions: int, depth, hold, n_sub_steps: int = 1) -> tuple[int, int]:
     """`depth` and `hold` as ints, if the look-ahead they make is within `MAX_LEAVES`
-    leaves and `MAX_HOLD` steps per action (checked before any allocation)."""
+    leaves, `MAX_HOLD` steps per action and, as a product, `MAX_DECISION_STEPS` physics
+    steps per decision (``(n + n^2 + ... + n^depth) x hold x n_sub_steps``, the tree
+    walk's action applications), checked before any allocation."""
     depth = check_int("depth", depth)
     hold = check_int("hold", hold, 1, MAX_HOLD)
     if depth * math.log(max(n_actions, 1)) > math.log(MAX_LEAVES):
         raise InvalidInputError(
             f"depth {depth} with {n_actions} actions scores {n_actions}^{depth} action "
             f"sequences per decision, more than the {MAX_LEAVES:,} allowed")
+    applications = sum(n_actions ** level for level in range(1, depth + 1))
+    steps = applications * hold * n_sub_steps
+    if steps > MAX_DECISION_STEPS:
+        raise InvalidInputError(
+            f"depth {depth} x hold {hold} with {n_actions} actions simulates {steps:,} "
+            f"physics steps per decision, more than the {MAX_DECISION_STEPS:,} allowed")
     return depth, hold
 
 

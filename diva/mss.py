@@ -20,6 +20,8 @@ from diva.simulator import MuJoCoSimulator, preserved
 
 STARTS = ("target", "near_target", "goal", "random", "reset")
 MAX_MSS_STATES = 1_000_000  # states in one call (a 4-D state: 32 MB)
+MAX_MSS_STEPS = 100_000_000  # control steps simulated for them (stride x states)
+MAX_PERTURBATION = 100.0  # noise of a near-target start (state units): beyond, not near
 
 
 def _physics_set_state(physics, state) -> None:
@@ -142,7 +144,7 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
     """
     names, controls = action_table(env)
     action = behaviour_index(behaviour, names, controls)
-    perturbation = check_real("perturbation", perturbation, 0.0)
+    perturbation = check_real("perturbation", perturbation, 0.0, MAX_PERTURBATION)
     rng = np.random.default_rng(seed)  # passes a Generator through
     sim = MuJoCoSimulator.from_env(env, through_task=True) if simulator is None else simulator
     terminated = None
@@ -185,6 +187,17 @@ def behaviour_index(behaviour, names, controls=None) -> int | None:
     return check_int("behaviour index", behaviour, 0, len(names) - 1)
 
 
+def check_mss_steps(n: int, length: int, stride: int) -> int:
+    """The control steps `n` sequences of `length` states `stride` steps apart take, if at
+    most `MAX_MSS_STEPS` (a product, checked before any step)."""
+    steps = n * (length - 1) * stride
+    if steps > MAX_MSS_STEPS:
+        raise InvalidInputError(f"{n} sequences x {length - 1} x stride {stride} is "
+                                f"{steps:,} control steps, more than the {MAX_MSS_STEPS:,} "
+                                "allowed")
+    return steps
+
+
 def simulate_sequences(sim, reset: Callable, n: int, length: int, action: int | None,
                        rng: np.random.Generator, stride: int = 1,
                        terminated: Callable | None = None,
@@ -199,6 +212,7 @@ def simulate_sequences(sim, reset: Callable, n: int, length: int, action: int | 
         raise InvalidInputError(f"{n} sequences of {length} states is {n * length:,} states, "
                                 f"more than the {MAX_MSS_STATES:,} allowed")
     stride = check_int("stride", stride, 1)
+    check_mss_steps(n, length, stride)
     step = sim.step if step is None else step
     sequences = []
     for _ in range(n):

@@ -40,12 +40,12 @@ from diva.actions import observation_vector
 from diva.checks import check_choice, check_int, check_real
 from diva.errors import InvalidInputError
 from diva.hooks import hook
-from diva.lookahead import as_utility
+from diva.lookahead import MAX_DECISION_STEPS, as_utility
 from diva.simulator import _ROLLOUT_CONTROL, _ROLLOUT_STATE, PhysicsDivergenceError
 
 PLANNERS = ("greedy", "sampling", "cem")  # greedy: the discrete look-ahead (diva.lookahead)
 OBJECTIVES = ("end", "path", "reward")
-MAX_PLANNED_STEPS = 20_000_000  # physics steps rolled out per decision (samples x horizon)
+MAX_PLANNED_STEPS = MAX_DECISION_STEPS  # physics steps rolled out per decision (samples x horizon)
 
 
 def check_planner(samples, horizon, knots, iterations, elites, n_sub_steps: int = 1

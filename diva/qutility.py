@@ -137,6 +137,9 @@ def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
                        np.array([r[4] for r in rows]) if late else None)
 
 
+MAX_LISTED_PAIRS = 5_000_000  # close pairs listed at once (80 MB); beyond, they are drawn
+
+
 def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
                 rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """`n_pairs` index pairs ``(i, j)``, ``i < j``, drawn uniformly without replacement from
@@ -157,10 +160,14 @@ def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
     rng = np.random.default_rng() if rng is None else rng
     diameter = float(pdist(z).max()) if len(z) <= 6000 else _approx_diameter(z)
     radius = kappa * diameter
-    close = cKDTree(z).query_pairs(radius, p=2.0, output_type="ndarray")
+    tree = cKDTree(z)
+    candidates = len(z) * (len(z) - 1) // 2
+    within = (int(tree.count_neighbors(tree, radius)) - len(z)) // 2  # counted, not listed
+    if within > MAX_LISTED_PAIRS:
+        return _draw_close_pairs(z, n_pairs, radius, rng, candidates, within, diameter)
+    close = tree.query_pairs(radius, p=2.0, output_type="ndarray")
     # query_pairs uses <=; the definition is strict.
     close = close[np.linalg.norm(z[close[:, 0]] - z[close[:, 1]], axis=1) < radius]
-    candidates = len(z) * (len(z) - 1) // 2
     if len(close) < n_pairs:
         raise InvalidInputError(
             f"only {len(close)} transition pairs are within kappa={kappa} of the diameter "
@@ -172,6 +179,31 @@ def close_pairs(states: np.ndarray, n_pairs: int, kappa: float, scale=None,
              "acceptance_rate": len(close) / candidates, "diameter": diameter,
              "radius": radius}
     return chosen[:, 0], chosen[:, 1], stats
+
+
+def _draw_close_pairs(z: np.ndarray, n_pairs: int, radius: float, rng: np.random.Generator,
+                      candidates: int, within: int, diameter: float):
+    """`close_pairs` where the close pairs are too many to list (κ near 1): uniform pairs
+    ``i < j`` drawn in batches, the close ones kept, repeats dropped, until `n_pairs` —
+    the same distribution (uniform without replacement over the close pairs), and cheap
+    here, since more than `MAX_LISTED_PAIRS` close pairs make the acceptance rate high."""
+    if within < n_pairs:  # (only reachable with a huge n_pairs: the constraint bound)
+        raise InvalidInputError(f"only {within} transition pairs are within the radius; "
+                                f"need n_pairs={n_pairs}")
+    chosen: dict[tuple[int, int], None] = {}
+    while len(chosen) < n_pairs:
+        draw = rng.integers(len(z), size=(4 * n_pairs, 2))
+        draw = np.sort(draw[draw[:, 0] != draw[:, 1]], axis=1)
+        draw = draw[np.linalg.norm(z[draw[:, 0]] - z[draw[:, 1]], axis=1) < radius]
+        for i, j in draw.tolist():
+            chosen.setdefault((i, j), None)
+            if len(chosen) == n_pairs:
+                break
+    pairs = np.array(sorted(chosen))
+    stats = {"transitions": len(z), "candidate_pairs": candidates, "close_pairs": within,
+             "rejected_pairs": candidates - within, "acceptance_rate": within / candidates,
+             "diameter": diameter, "radius": radius}
+    return pairs[:, 0], pairs[:, 1], stats
 
 
 def _approx_diameter(z: np.ndarray, rounds: int = 8) -> float:

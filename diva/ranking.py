@@ -17,6 +17,7 @@ one violated constraint. The utility is expanded over the distinct support state
 from __future__ import annotations
 
 import json
+import numbers
 
 import numpy as np
 from sklearn.base import BaseEstimator
@@ -25,7 +26,14 @@ from sklearn.svm import SVC
 
 from diva.checks import check_choice, check_int, check_real
 from diva.errors import InvalidInputError
-from diva.saved import check_shapes, read_npz, read_params
+from diva.saved import (
+    SavedUtilityError,
+    check_count,
+    check_positive,
+    check_shapes,
+    read_npz,
+    read_params,
+)
 
 CONSTRAINTS = ("sampled", "consecutive", "all")
 # The libsvm problem holds every constraint twice (see above): a (2p)^2 float64 Gram
@@ -34,6 +42,7 @@ CONSTRAINTS = ("sampled", "consecutive", "all")
 MAX_EXACT_CONSTRAINTS = 6_000
 # Any ranker: two int64 indices per constraint (160 MB at this bound) before the solver.
 MAX_CONSTRAINTS = 10_000_000
+_KERNEL_CHUNK = 2**24  # kernel entries per decision_function slice (128 MB)
 
 
 def constraint_count(lengths, constraints: str = "sampled", n_pairs: int = 2000) -> int:
@@ -194,6 +203,13 @@ class RankSVM(BaseEstimator):
         check_choice("constraints", self.constraints, CONSTRAINTS)
         check_int("n_pairs", self.n_pairs)
         check_choice("scale", self.scale, ("minmax", None))
+        if self.symmetry is not None:
+            signs = self.symmetry
+            if (isinstance(signs, str | bytes) or not hasattr(signs, "__len__")
+                    or not all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                               and abs(v) == 1 for v in signs)):
+                raise InvalidInputError(f"symmetry must be None or signs +1/-1, got "
+                                        f"{signs!r}")
 
     def _fit_indexed(self, states: np.ndarray, better: np.ndarray, worse: np.ndarray):
         n = len(states)
@@ -287,6 +303,10 @@ class RankSVM(BaseEstimator):
         x = self._checked_states(states, "dual_coef_")
         if x.ndim == 1:
             return self.decision_function(x[None, :])[0]
+        rows = max(1, _KERNEL_CHUNK // len(self.dual_coef_))
+        if len(x) > rows:  # a large batch in slices: the kernel block stays bounded
+            return np.concatenate([self.decision_function(x[i:i + rows])
+                                   for i in range(0, len(x), rows)])
         # The hot path of every look-ahead decision: few numpy calls on small arrays.
         z = x * self.scale_factor_ - self._offset_scaled
         sq = (z * z).sum(axis=1)[:, None] + self._sv_sq - 2.0 * (z @ self._sv_t)
@@ -304,6 +324,9 @@ class RankSVM(BaseEstimator):
         x = np.asarray(states, dtype=float)
         if x.ndim not in (1, 2) or x.shape[-1] != self.n_features_in_:
             raise InvalidInputError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
+        if not np.isfinite(x).all():
+            raise InvalidInputError("states must be finite (a NaN or infinite component has "
+                                    "no utility)")
         return x
 
     def _scaled(self, states: np.ndarray) -> np.ndarray:
@@ -335,6 +358,19 @@ class RankSVM(BaseEstimator):
         self._sv_sq = (self.support_vectors_**2).sum(axis=1)
 
     # -- persistence (no pickle) -------------------------------------------------------
+    def _check_loaded(self, what: str, m: int, d: int, data: dict) -> None:
+        """What ties a saved utility together beyond shapes: at least one support state
+        and one feature, positive scale factors, a constraint count a fit can make, a
+        symmetry of the states' width."""
+        if m < 1 or d < 1:
+            raise SavedUtilityError(f"{what}: {m} support states of {d} features; a fitted "
+                                    "utility has at least one of each")
+        check_positive(what, "scale_factor", data["scale_factor"])
+        check_count(what, "n_constraints", data["n_constraints"], 1, MAX_CONSTRAINTS)
+        if self.symmetry is not None and len(self.symmetry) != d:
+            raise SavedUtilityError(f"{what}: symmetry has {len(self.symmetry)} signs for "
+                                    f"{d} features")
+
     def save(self, path) -> None:
         """Writes the fitted utility to an ``.npz`` file (parameters as JSON inside)."""
         if not hasattr(self, "dual_coef_"):
@@ -368,6 +404,7 @@ class RankSVM(BaseEstimator):
         check_shapes("RankSVM", dual_coef=(data["dual_coef"].shape, (m,)),
                      scale_offset=(data["scale_offset"].shape, (d,)),
                      scale_factor=(data["scale_factor"].shape, (d,)))
+        ranker._check_loaded("RankSVM", m, d, data)
         ranker.support_vectors_ = data["support_vectors"]
         ranker.dual_coef_ = data["dual_coef"]
         ranker.scale_offset_ = data["scale_offset"]

@@ -8,6 +8,7 @@ that tie the arrays together (shapes that agree, valid parameters).
 """
 
 import json
+import math
 import zipfile
 from pathlib import Path
 
@@ -48,6 +49,7 @@ def read_npz(path, spec: Spec, what: str) -> dict[str, np.ndarray]:
                                 f"bytes, more than the {MAX_BYTES:,} allowed")
     arrays = {}
     try:
+        _check_members(path, what)
         with np.load(path, allow_pickle=False) as data:
             for name, (ndim, kinds) in spec.items():
                 array = data[name]
@@ -61,9 +63,36 @@ def read_npz(path, spec: Spec, what: str) -> dict[str, np.ndarray]:
                 arrays[name] = array
     except SavedUtilityError:
         raise
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as error:
-        raise SavedUtilityError(f"{what} file {str(path)!r} cannot be read ({error})") from None
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, RuntimeError,
+            NotImplementedError, MemoryError) as error:
+        raise SavedUtilityError(f"{what} file {str(path)!r} cannot be read "
+                                f"({type(error).__name__}: {error})") from None
     return arrays
+
+
+def _check_members(path: Path, what: str) -> None:
+    """Each member plainly stored or deflated, not encrypted, its ``.npy`` header a plain
+    dtype whose declared shape fits the bytes the member holds (read before any array)."""
+    with zipfile.ZipFile(path) as archive:
+        for info in archive.infolist():
+            where = f"{what} file {str(path)!r}: {info.filename}"
+            if info.flag_bits & 0x1:
+                raise SavedUtilityError(f"{where} is encrypted")
+            if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+                raise SavedUtilityError(f"{where} uses compression method "
+                                        f"{info.compress_type}, not stored or deflated")
+            with archive.open(info) as member:
+                version = np.lib.format.read_magic(member)
+                header = (np.lib.format.read_array_header_1_0 if version == (1, 0) else
+                          np.lib.format.read_array_header_2_0)
+                shape, _, dtype = header(member, max_header_size=10_000)
+                data_bytes = info.file_size - member.tell()
+            if dtype.hasobject:
+                raise SavedUtilityError(f"{where} holds Python objects")
+            declared = math.prod(shape) * dtype.itemsize
+            if declared != data_bytes:
+                raise SavedUtilityError(f"{where} declares shape {shape} ({declared:,} bytes) "
+                                        f"but holds {data_bytes:,}")
 
 
 def read_params(text: np.ndarray, factory, what: str):
@@ -77,9 +106,25 @@ def read_params(text: np.ndarray, factory, what: str):
         estimator._check_params()
     except InvalidInputError as error:
         raise SavedUtilityError(f"{what}: bad saved parameters: {error}") from None
-    except (ValueError, TypeError) as error:
-        raise SavedUtilityError(f"{what}: unreadable saved parameters ({error})") from None
+    except (ValueError, TypeError, RecursionError) as error:
+        raise SavedUtilityError(f"{what}: unreadable saved parameters "
+                                f"({type(error).__name__}: {str(error)[:80]})") from None
     return estimator
+
+
+def check_count(what: str, name: str, value, minimum: int, maximum: int) -> int:
+    """A saved count (a 0-d integer array) as an int in [minimum, maximum]."""
+    value = int(value)
+    if not minimum <= value <= maximum:
+        raise SavedUtilityError(f"{what}: {name} is {value:,}, expected {minimum:,} .. "
+                                f"{maximum:,}")
+    return value
+
+
+def check_positive(what: str, name: str, array: np.ndarray) -> None:
+    """Every entry of a saved array > 0 (a scale factor, say)."""
+    if not np.all(array > 0):
+        raise SavedUtilityError(f"{what}: {name} holds values <= 0")
 
 
 def check_shapes(what: str, **shapes) -> None:

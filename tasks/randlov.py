@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from diva.checks import check_real
 from diva.simulator import PhysicsDivergenceError
 from diva.tasks.bicycle import FALL_TILT, SPEED, STATE_NAMES, SYMMETRY, action_table
 
@@ -40,6 +41,8 @@ HANDLEBAR_LIMIT = math.radians(80)
 MAX_RATE = 1e3  # rad/s: far beyond any fall; a state past it has diverged
 
 
+MAX_NOISE = 1.0  # m of the rider's displacement noise (the paper's 0.02): beyond, no rider
+
 class RandlovBicycle:
     """Randløv's bicycle as a `diva.Simulator` with state (θ, ω, dθ/dt, dω/dt).
 
@@ -57,7 +60,7 @@ class RandlovBicycle:
         self.action_names = tuple(table)
         self.controls = np.array([v[:2] for v in table.values()])  # (T, d)
         self.n_actions = len(self.controls)
-        self.noise = float(noise)
+        self.noise = check_real("noise (m)", noise, 0.0, MAX_NOISE)
         self.rng = np.random.default_rng(seed)
         self.state = np.zeros(4)
 

@@ -257,6 +257,32 @@ def utility_files(tmp: Path) -> dict[str, Path]:
             ("3-D support vectors", {"support_vectors": arrays["support_vectors"][None]}),
             ("text weights", {"dual_coef": np.array(["a"] * len(arrays["dual_coef"]))})):
         files[name] = _npz(tmp / f"{len(files)}.npz", **{**arrays, **change})
+    nested = "[" * 100_000 + "]" * 100_000
+    huge = tmp / "huge_header.npz"  # support_vectors declares (10^12, 2): 14.6 TiB
+    with zipfile.ZipFile(huge, "w") as archive:
+        for name, array in arrays.items():
+            with archive.open(f"{name}.npy", "w") as member:
+                if name == "support_vectors":
+                    header = np.lib.format.header_data_from_array_1_0(array)
+                    header["shape"] = (10**12, 2)
+                    np.lib.format.write_array_header_1_0(member, header)
+                    member.write(array.tobytes())
+                else:
+                    np.lib.format.write_array(member, array)
+    files["npy header shape (10^12, 2)"] = huge
+    for name, change in (
+            ("params nested 100,000 deep", {"params": np.array(nested)}),
+            ("symmetry [7, 'x']", {"params": np.array(json.dumps({**params,
+                                                                 "symmetry": [7, "x"]}))}),
+            ("zero support vectors", {"support_vectors": arrays["support_vectors"][:0],
+                                      "dual_coef": arrays["dual_coef"][:0]}),
+            ("scale_factor 0", {"scale_factor": np.zeros_like(arrays["scale_factor"])}),
+            ("n_constraints -5", {"n_constraints": np.array(-5)}),
+            ("n_constraints 2^62", {"n_constraints": np.array(2**62)})):
+        files[name] = _npz(tmp / f"{len(files)}.npz", **{**arrays, **change})
+    for name, offsets, value in (("encrypted flag", (6, 8), 1), ("compression method 99",
+                                                               (8, 10), 99)):
+        files[name] = _patched_zip(tmp / f"{len(files)}.npz", arrays, *offsets, value)
     missing = dict(arrays)
     missing.pop("dual_coef")
     files["member missing"] = _npz(tmp / "missing.npz", **missing)
@@ -264,6 +290,43 @@ def utility_files(tmp: Path) -> dict[str, Path]:
     (tmp / "text.npz").write_text("not a zip")
     files["not a zip"] = tmp / "text.npz"
     files["missing file"] = tmp / "nowhere.npz"
+    return files
+
+
+def _patched_zip(path: Path, arrays: dict, local: int, central: int, value: int) -> Path:
+    """An uncompressed .npz of `arrays` whose every member has the 2-byte field at offset
+    `local` of its local header and `central` of its central-directory entry set to
+    `value` (the general-purpose flags, or the compression method)."""
+    np.savez(path, **arrays)
+    data = bytearray(path.read_bytes())
+    for signature, offset in ((b"PK\x03\x04", local), (b"PK\x01\x02", central)):
+        start = data.find(signature)
+        while start != -1:
+            data[start + offset: start + offset + 2] = value.to_bytes(2, "little")
+            start = data.find(signature, start + 4)
+    path.write_bytes(bytes(data))
+    return path
+
+
+def fast_utility_files(tmp: Path) -> dict[str, Path]:
+    """Saved FastRankSVM files malformed in one way each."""
+    import diva
+
+    rng = np.random.default_rng(0)
+    ranker = diva.FastRankSVM(n_pairs=50, n_components=10).fit([rng.normal(size=(20, 2))])
+    good = tmp / "fast_good.npz"
+    ranker.save(good)
+    with np.load(good) as data:
+        arrays = {k: data[k] for k in data.files}
+    files = {}
+    for name, change in (
+            ("zero components", {"components": arrays["components"][:0],
+                                 "normalization": arrays["normalization"][:0, :0],
+                                 "component_indices": arrays["component_indices"][:0],
+                                 "coef": arrays["coef"][:0]}),
+            ("negative Nystroem indices", {"component_indices": -arrays["component_indices"]
+                                           - 1})):
+        files[name] = _npz(tmp / f"fast_{len(files)}.npz", **{**arrays, **change})
     return files
 
 
@@ -296,6 +359,27 @@ def api_cases(tmp: Path) -> list[tuple[str, str, Callable]]:
         if name != "good":
             cases.append(("saved utility", f"RankSVM.load({name})",
                           lambda path=path: diva.RankSVM.load(path)))
+    for name, path in fast_utility_files(tmp).items():
+        cases.append(("saved utility", f"FastRankSVM.load({name})",
+                      lambda path=path: diva.FastRankSVM.load(path)))
+    try:
+        import gymnasium
+
+        import diva.gym  # noqa: F401  (registers the environments)
+    except ImportError:  # the gym extra is not installed: nothing of it to try
+        gymnasium = None
+    if gymnasium is not None:
+        for kwargs in ({"noise": float("nan")}, {"noise": -1.0}, {"noise": 1e300},
+                       {"max_steps": float("inf")}, {"max_steps": "many"}, {"max_steps": -5}):
+            text = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
+            cases.append(("gymnasium", f"gymnasium.make('diva/RandlovBicycle-v0', {text})",
+                          lambda kwargs=kwargs: gymnasium.make("diva/RandlovBicycle-v0",
+                                                               **kwargs)))
+        cases.append(("gymnasium", "gymnasium.make('diva/HillCar-v0', friction=nan)",
+                      lambda: gymnasium.make("diva/HillCar-v0", friction=float("nan"))))
+    good = diva.RankSVM.load(utility_files(tmp)["good"])
+    cases.append(("saved utility", "RankSVM.decision_function([[nan, 0]])",
+                  lambda: good.decision_function([[float("nan"), 0.0]])))
     return cases
 
 

@@ -32,6 +32,7 @@ from diva.lookahead import GreedyPolicy, LookAhead, check_lookahead
 from diva.mss import (
     MAX_MSS_STATES,
     behaviour_index,
+    check_mss_steps,
     murphy_sequences,
     set_start,
     simulate_sequences,
@@ -118,6 +119,7 @@ class BicycleConfig:
         """Raises `InvalidInputError` naming the first bad field."""
         validate_fields(self)
         check_lookahead(len(action_table("5", 0.0)), self.depth, self.hold)
+        check_mss_steps(self.mss, self.length, self.stride)
         # The MSS start box must lie inside the task's start region (upright side of a fall).
         check_real("start_angle", self.start_angle, 0.0, FALL_TILT, high_open=True)
         check_real("start_rate", self.start_rate, 0.0, MAX_START_RATE)

@@ -20,9 +20,11 @@ import dataclasses
 import inspect
 
 from diva.checks import check_kappa, check_real
+from diva.errors import InvalidInputError
 from diva.fast_ranking import RANKERS
 from diva.iteration import EVENTS, MAX_ITERATION_RUNS, MAX_ITERATIONS
 from diva.lookahead import MAX_HOLD, check_lookahead
+from diva.mss import MAX_MSS_STATES
 from diva.planning import PLANNERS, check_planner
 from diva.ranking import CONSTRAINTS
 from diva.study import config_field
@@ -84,7 +86,7 @@ class Planning:
         """Raises `InvalidInputError` if the planner's tree or batch is too large for a
         task with `n_actions` discrete actions."""
         if self.planner == "greedy":
-            check_lookahead(n_actions, self.depth, self.hold)
+            check_lookahead(n_actions, self.depth, self.hold, n_sub_steps)
         else:
             cem = self.planner == "cem"
             check_planner(self.samples, self.horizon, self.knots,
@@ -120,7 +122,8 @@ class ModelFree:
     """Model-free DIVA (method 'diva-mf'): a Qutility ranked from κ-close transition pairs
     by the gain of U."""
 
-    transitions: int = config_field(1000, "diva-mf: transitions (s, a, s')")
+    transitions: int = config_field(1000, "diva-mf: transitions (s, a, s')",
+                                    maximum=MAX_MSS_STATES)
     pairs: int = config_field(500, "diva-mf: kappa-close transition pairs")
     kappa: float = config_field(0.1, "diva-mf: closeness, a fraction of the state "
                                      "diameter, in (0, 1]", check=check_kappa)
@@ -136,8 +139,14 @@ class ModelFree:
                                           "pairs)", choices=RANKERS)
 
     def check(self) -> None:
-        """Raises `InvalidInputError` for a non-positive q_gamma or q_C."""
+        """Raises `InvalidInputError` for a non-positive q_gamma or q_C, or more pairs
+        than the transitions make (the κ-close ones among them are counted once the
+        transitions are drawn)."""
         _positive(self, "q_gamma", "q_C")
+        candidates = self.transitions * (self.transitions - 1) // 2
+        if self.pairs > candidates:
+            raise InvalidInputError(f"pairs {self.pairs:,} is more than the {candidates:,} "
+                                    f"pairs that {self.transitions:,} transitions make")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -24,7 +24,13 @@ from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, policy_step, summarize
 from diva.hooks import hook
 from diva.iteration import Iterate, IterationSettings, Run
-from diva.mss import MAX_MSS_STATES, murphy_sequences, neutral_action, set_start
+from diva.mss import (
+    MAX_MSS_STATES,
+    MAX_PERTURBATION,
+    murphy_sequences,
+    neutral_action,
+    set_start,
+)
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, check_iterations, pipeline, validate_fields
@@ -85,7 +91,8 @@ class SuiteConfig:
     random_mss: int = _field(20, "recipes random and goal: number of sequences",
                              maximum=MAX_MSS_STATES)
     perturbation: float = _field(0.01, "noise of the near-target start, in state units",
-                                 check=lambda v: check_real("perturbation", v, 0.0))
+                                 check=lambda v: check_real("perturbation", v, 0.0,
+                                                            MAX_PERTURBATION))
     episodes: int = _field(10, "evaluation episodes (seeds seed .. seed + episodes - 1)",
                            maximum=MAX_RUNS)
     starts: str = _field("suite", "suite: the task's own initialize_episode; hanging: "
