@@ -8,7 +8,7 @@ model-free transitions keep simulating and reading the whole state. A declared s
 follows the selection (`select_symmetry`).
 """
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -30,7 +30,12 @@ def feature_indices(names: Sequence[str], selected: Sequence[str] | None) -> np.
     names = tuple(names)
     if selected is None:
         return np.arange(len(names))
-    selected = tuple(selected)
+    given = selected
+    if not isinstance(selected, str) and isinstance(selected, Iterable):
+        selected = tuple(selected)
+    if not isinstance(selected, tuple) or not all(isinstance(n, str) for n in selected):
+        raise InvalidInputError(f"features must be None (all) or names of {list(names)}, "
+                                f"got {given!r}")
     if not selected:
         raise InvalidInputError(f"select at least one feature of {list(names)}")
     unknown = [name for name in selected if name not in names]

@@ -9,13 +9,16 @@ import time). `tests/test_reliability.py` runs the same cases in-process and ass
 them.
 """
 
+import contextlib
 import dataclasses
+import http.server
 import json
 import os
 import sqlite3
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import zipfile
 from collections.abc import Callable
@@ -221,10 +224,71 @@ CASES = (
          "argument --jobs"),
     Case("nonsense", ("reproduce", "--quick", "--address", "127.0.0.1:1", "--out", "{tmp}/o"),
          "--address needs --backend ray"),
+    Case("output path", ("reproduce", "--quick", "--out", ""), "must be a folder path"),
+    Case("output path", ("reproduce", "--quick", "--out", "{tmp}/o", "--db", "{tmp}/new/"),
+         "ends with"),
+    Case("database", ("reproduce", "--quick", "--out", "{tmp}/o", "--db",
+                      "{tmp}/stray/good.sqlite"), "not a diva-rl results database"),
+    # Values at the edge of their checks.
+    Case("value", ("bicycle", "--start-rate", "-1e-300"), "start_rate"),
+    Case("value", ("hill-car", "--gamma", "-inf"), "argument --gamma: expected a finite"),
+    Case("value", ("oracle", "--grid", "-5x10"), "grid positions must be"),
+    Case("value", ("suite", "pendulum", "swingup", "--perturbation", "1e300"),
+         "perturbation must be"),
+    Case("value", (*_SWEEP, "--backend", "ray", "--address", "auto", "--db", "{tmp}/s.sqlite"),
+         "host:port"),
+    Case("value", (*_SWEEP, "--backend", "ray", "--address", "localhost:abc", "--db",
+                   "{tmp}/s.sqlite"), "host:port"),
+    Case("value", (*_SWEEP, "--backend", "ray", "--address", "not an address", "--db",
+                   "{tmp}/s.sqlite"), "host:port"),
+    Case("value", ("reproduce", "--quick", "--backend", "ray", "--address", "auto", "--out",
+                   "{tmp}/o"), "host:port"),
+    Case("value", (*_SWEEP, "--backend", "ray", "--address", "{http}", "--db",
+                   "{tmp}/s.sqlite"), "not a Ray (gRPC) server"),
+    Case("value", ("bicycle", "--behaviour", "7"), "behaviour"),
+    # Sizes that multiply: checked as products.
+    Case("size", ("bicycle", "--stride", "1000000000000"), "control steps, more than"),
+    Case("size", ("bicycle", "--depth", "7", "--hold", "100000"), "physics steps per decision"),
+    Case("size", ("suite", "pendulum", "swingup", "--depth", "10", "--hold", "100000"),
+         "physics steps per decision"),
+    Case("size", ("hill-car", "--method", "diva-mf", "--transitions", "1000000000"),
+         "argument --transitions"),
+    Case("size", ("oracle", "--episodes", "10000000"), "argument --episodes"),
+    Case("size", ("hill-car", "--method", "diva-mf", "--pairs", "600000"),
+         "pairs that 1,000 transitions make"),
+    Case("size", ("hill-car", "--method", "diva-mf", "--pairs", "7000"), "6,000"),
+    Case("size", ("bicycle", "--method", "diva-mf", "--transitions", "10", "--pairs", "46"),
+         "pairs that 10 transitions make"),
     # Normalised, not refused: -0 and 0 are one friction.
     Case("normalised", ("sweep", "friction", "--frictions=-0,0", "--runs", "1", "--methods",
                         "diva", "--db", "{tmp}/zero.sqlite", "--json"), "", refused=False),
+    # ... and a method named twice is one method.
+    Case("normalised", ("sweep", "friction", "--frictions", "0.01", "--runs", "1", "--methods",
+                        "diva,diva", "--db", "{tmp}/twice.sqlite", "--json"), "", refused=False),
 )
+
+
+@contextlib.contextmanager
+def http_server():
+    """A plain HTTP server on a loopback port (where a Ray address might point), yielding
+    its ``host:port``."""
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):  # its log would be taken for the command's stderr
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Quiet)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"127.0.0.1:{server.server_port}"
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def arguments(case: Case, tmp: str, http_address: str) -> list[str]:
+    """The case's `diva` arguments with its placeholders filled in."""
+    return [a.replace("{tmp}", tmp).replace("{http}", http_address) for a in case.args]
 
 
 def _npz(path: Path, **arrays) -> Path:
@@ -365,7 +429,7 @@ def api_cases(tmp: Path) -> list[tuple[str, str, Callable]]:
     try:
         import gymnasium
 
-        import diva.gym  # noqa: F401  (registers the environments)
+        import diva.gym
     except ImportError:  # the gym extra is not installed: nothing of it to try
         gymnasium = None
     if gymnasium is not None:
@@ -392,12 +456,12 @@ def main() -> None:
     import diva
 
     rows = []
-    with tempfile.TemporaryDirectory() as name:
+    with tempfile.TemporaryDirectory() as name, http_server() as http_address:
         tmp = Path(name)
         prepare(tmp)
         env = {**os.environ, "PYTHONWARNINGS": "ignore"}
         for case in CASES:
-            args = [a.replace("{tmp}", name) for a in case.args]
+            args = arguments(case, name, http_address)
             start = time.perf_counter()
             done = subprocess.run([sys.executable, "-m", "diva.cli", *args], capture_output=True,
                                   text=True, timeout=600, env=env)

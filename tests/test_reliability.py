@@ -9,13 +9,22 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from bad_inputs import CASES, api_cases, our_store, prepare, stray_wal, utility_files, zip_bomb
+from bad_inputs import (
+    CASES,
+    api_cases,
+    arguments,
+    http_server,
+    our_store,
+    prepare,
+    stray_wal,
+    utility_files,
+    zip_bomb,
+)
 
 import diva
 import diva.saved
@@ -28,9 +37,15 @@ def scratch(tmp_path_factory):
     return tmp
 
 
+@pytest.fixture(scope="module")
+def http_address():
+    with http_server() as address:
+        yield address
+
+
 @pytest.mark.parametrize("case", CASES, ids=[" ".join(c.args)[:60] for c in CASES])
-def test_cli_case(case, scratch, cli_error, capsys):
-    args = [a.replace("{tmp}", str(scratch)) for a in case.args]
+def test_cli_case(case, scratch, http_address, cli_error, capsys):
+    args = arguments(case, str(scratch), http_address)
     start = time.perf_counter()
     code, err = cli_error(args)
     if not case.refused:
@@ -316,20 +331,13 @@ def test_a_local_ray_sweep_listens_on_loopback_only():
 
 
 def test_an_address_where_no_ray_server_answers_is_refused_quickly():
-    import http.server
-
     from diva.study.sweep import check_reachable
 
-    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    try:
+    with http_server() as address:
         start = time.perf_counter()
         with pytest.raises(diva.InvalidInputError, match="not a Ray"):
-            check_reachable(f"127.0.0.1:{server.server_port}")
+            check_reachable(address)
         assert time.perf_counter() - start < 6.0
-    finally:
-        server.shutdown()
     for address in ("auto", "localhost:abc", "not an address", "127.0.0.1:0", ":80",
                     "ray://host:99999"):
         with pytest.raises(diva.InvalidInputError, match="host:port"):

@@ -120,6 +120,7 @@ class BicycleConfig:
         validate_fields(self)
         check_lookahead(len(action_table("5", 0.0)), self.depth, self.hold)
         check_mss_steps(self.mss, self.length, self.stride)
+        behaviour_index(self.behaviour, tuple(action_table(self.actions, 0.0)))
         # The MSS start box must lie inside the task's start region (upright side of a fall).
         check_real("start_angle", self.start_angle, 0.0, FALL_TILT, high_open=True)
         check_real("start_rate", self.start_rate, 0.0, MAX_START_RATE)

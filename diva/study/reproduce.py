@@ -158,12 +158,12 @@ def reproduce(out="docs", db=None, quick: bool = False, n_jobs: int = -1,
     from diva.study.report import write_report
 
     protocol = QUICK if quick else FULL
-    out = Path(out)
-    db = Path(db) if db is not None else out / "results.sqlite"
-    check_output_folder("--out", out)
+    out = check_output_folder("--out", out)  # the text itself: '' is no folder, Path('') is
     if backend == "ray" and address:
         check_reachable(address)  # before Fig. 1: run_sweep would check it only then
-    ResultStore(db).close()  # a bad database is refused before any work
+    store = ResultStore(out / "results.sqlite" if db is None else db)  # before any work
+    store.close()
+    db = store.path
     figures = out / "figures"
     echo = echo or (lambda line: None)
     sweep_jobs = protocol.sweep_jobs()

@@ -116,13 +116,13 @@ def parse_frictions(spec: str) -> list[float]:
 
 
 def parse_methods(spec: str) -> list[str]:
-    """A comma list of methods (diva, diva-mf, diva-iter, sarsa) -> the list; raises on
-    unknown ones."""
+    """A comma list of methods (diva, diva-mf, diva-iter, sarsa) -> the list, each once
+    (a repeat names the same runs, as a repeated friction does); raises on unknown ones."""
     methods = [m.strip() for m in spec.split(",") if m.strip()]
     bad = [m for m in methods if m not in METHODS]
     if not methods or bad:
         raise InvalidInputError(f"methods must be a comma list of {METHODS}, got {spec!r}")
-    return methods
+    return list(dict.fromkeys(methods))
 
 
 def friction_jobs(frictions: Iterable[float], methods: Iterable[str], runs: int,
