@@ -11,6 +11,7 @@ them.
 
 import contextlib
 import dataclasses
+import hashlib
 import http.server
 import json
 import os
@@ -452,38 +453,68 @@ def _first_error_line(stderr: str) -> str:
     return lines[0] if lines else (stderr.strip().splitlines() or [""])[-1]
 
 
+def _fingerprint(tmp: Path) -> dict[Path, str]:
+    """SHA-256 of every regular file under `tmp` (FIFOs are not read: that would block)."""
+    return {path: hashlib.sha256(path.read_bytes()).hexdigest()
+            for path in sorted(tmp.rglob("*")) if path.is_file()}
+
+
+def _changed(before: dict[Path, str], tmp: Path, refused: bool) -> bool:
+    """Whether a prepared input changed or vanished, or (for a refusal, which must touch
+    nothing) any file appeared."""
+    after = _fingerprint(tmp)
+    if any(after.get(path) != digest for path, digest in before.items()):
+        return True
+    return refused and set(after) != set(before)
+
+
+HANG_S = 60  # a command still running after this long counts as a hang
+
+
 def main() -> None:
     import diva
 
-    rows = []
+    rows = []  # (class, input, exit, message, traceback, hang, changed, wall)
     with tempfile.TemporaryDirectory() as name, http_server() as http_address:
         tmp = Path(name)
         prepare(tmp)
         env = {**os.environ, "PYTHONWARNINGS": "ignore"}
         for case in CASES:
             args = arguments(case, name, http_address)
+            before = _fingerprint(tmp)
             start = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "diva.cli", *args], capture_output=True,
-                                  text=True, timeout=600, env=env)
+            try:
+                done = subprocess.run([sys.executable, "-m", "diva.cli", *args],
+                                      capture_output=True, text=True, timeout=HANG_S, env=env)
+                code, stderr, hang = done.returncode, done.stderr, False
+            except subprocess.TimeoutExpired:
+                code, stderr, hang, done = "killed", "", True, None
             wall = time.perf_counter() - start
             shown = " ".join(a.replace(name, "TMP").replace(LONG_NAME, "<300 x>") if a else '""'
-                             for a in args)
-            if case.refused:
-                line = _first_error_line(done.stderr).replace(name, "TMP")
+                             for a in args).replace(http_address, "HTTP-SERVER")
+            if hang:
+                line = f"still running after {HANG_S} s"
+            elif case.refused:
+                line = _first_error_line(stderr).replace(name, "TMP").replace(
+                    http_address, "HTTP-SERVER")
             else:
                 summary = json.loads(done.stdout)
                 line = f"accepted: {summary['jobs']} job (one friction), {summary['ran']} ran"
-            rows.append((case.kind, f"`diva {shown}`", done.returncode, line,
-                         "Traceback" in done.stderr, wall))
-        for kind, text, call in api_cases(tmp):
+            rows.append((case.kind, f"`diva {shown}`", code, line, "Traceback" in stderr, hang,
+                         _changed(before, tmp, case.refused), wall))
+        cases = api_cases(tmp)
+        before = _fingerprint(tmp)
+        for kind, text, call in cases:
             start = time.perf_counter()
             try:
                 call()
                 code, line = 0, "accepted"
             except diva.InvalidInputError as error:
                 code, line = "InvalidInputError", str(error).replace(name, "TMP")
-            rows.append((kind, f"`{text}`", code, line, False, time.perf_counter() - start))
+            rows.append((kind, f"`{text}`", code, line, False, False,
+                         _changed(before, tmp, True), time.perf_counter() - start))
         bomb = zip_bomb(tmp / "bomb.npz", 1024)
+        before = _fingerprint(tmp)
         start = time.perf_counter()
         try:
             diva.RankSVM.load(bomb)
@@ -491,26 +522,55 @@ def main() -> None:
         except diva.InvalidInputError as error:
             code, line = "InvalidInputError", str(error).replace(name, "TMP")
         rows.append(("saved utility", f"`RankSVM.load(zip bomb: {bomb.stat().st_size:,} bytes "
-                     "inflating to 1 GiB)`", code, line, False, time.perf_counter() - start))
-    tracebacks = sum(r[4] for r in rows)
+                     "inflating to 1 GiB)`", code, line, False, False,
+                     _changed(before, tmp, True), time.perf_counter() - start))
+    tracebacks, hangs, changed = (sum(r[i] for r in rows) for i in (4, 5, 6))
+    refused = sum(r[2] in (2, "InvalidInputError") for r in rows)
     print("# Reliability: bad input gets one line, before any work\n")
     print("Made by `python tests/bad_inputs.py > docs/reliability.md` (each command in a "
           "fresh process; `tests/test_reliability.py` asserts the same cases). Exit 2 = "
           "refused with one line on stderr; API rows name the exception. Wall time includes "
-          "the ~2 s import of MuJoCo and dm_control: every refusal comes before any work.\n")
-    print(f"{len(rows)} inputs, {tracebacks} tracebacks.\n")
-    print("| class | input | exit | message | traceback | wall s |\n|---|---|---|---|---|---|")
-    for kind, text, code, line, traceback, wall in rows:
-        message = line.replace("|", "\\|")
-        print(f"| {kind} | {text} | {code} | {message} | {'yes' if traceback else 'no'} | "
-              f"{wall:.1f} |")
-    print("\nNot in the table (tested in `tests/test_sweep.py` and `tests/test_reliability.py`): "
-          "SIGKILL at random moments after rows were written loses and duplicates no row; "
-          "SIGTERM and Ctrl-C stop a sweep's workers at once. Two sweeps on one database "
-          "both run every unfinished job (the second insert of a run is ignored, so results "
-          "stay correct, but the work is done twice): give concurrent sweeps disjoint jobs. "
-          "A read-only folder or database is refused the same way before any run (a test; as "
-          "root it drops the capability that lets root write read-only files, with setpriv).")
+          "the ~2 s import of MuJoCo and dm_control: every refusal comes before any work. "
+          f"A command still running after {HANG_S} s counts as a hang; *inputs changed* "
+          "compares the SHA-256 of every prepared file before and after each case (and, for "
+          "a refusal, that no file appeared, such as a `-shm` or a report folder).\n")
+    print(f"{len(rows)} inputs: {refused} refused with one line, {len(rows) - refused} "
+          f"handled (accepted as the same input normalised), {tracebacks} tracebacks, "
+          f"{hangs} hangs, {changed} changed inputs.\n")
+    kinds = list(dict.fromkeys(r[0] for r in rows))
+    print("| class | inputs | refused | tracebacks | hangs | inputs changed |\n"
+          "|---|---|---|---|---|---|")
+    for kind in kinds:
+        mine = [r for r in rows if r[0] == kind]
+        print(f"| {kind} | {len(mine)} | {sum(r[2] in (2, 'InvalidInputError') for r in mine)}"
+              f" | {sum(r[4] for r in mine)} | {sum(r[5] for r in mine)} | "
+              f"{sum(r[6] for r in mine)} |")
+    for kind in kinds:
+        print(f"\n## {kind}\n")
+        print("| input | exit | message | traceback | inputs changed | wall s |\n"
+              "|---|---|---|---|---|---|")
+        for _, text, code, line, traceback, _hang, touched, wall in (r for r in rows
+                                                                     if r[0] == kind):
+            message = line.replace("|", "\\|")
+            print(f"| {text} | {code} | {message} | {'yes' if traceback else 'no'} | "
+                  f"{'yes' if touched else 'no'} | {wall:.1f} |")
+    print("\n## Not in the table\n\nTested in `tests/test_sweep.py`, "
+          "`tests/test_reliability.py` and `tests/test_properties.py`: "
+          "SIGKILL at random moments after rows were written loses and duplicates no row, and "
+          "a store whose rows a killed writer left in its `-wal` is read back whole (from a "
+          "private copy: the files stay byte-identical); SIGTERM and Ctrl-C stop a sweep's "
+          "workers at once. A stray `-wal` (another database's) beside a good store is "
+          "refused and the store, the `-wal` and the folder stay byte-identical. Two sweeps on "
+          "one database both run every unfinished job (the second insert of a run is "
+          "ignored, so results stay correct, but the work is done twice): give concurrent "
+          "sweeps disjoint jobs. A read-only folder or database is refused the same way "
+          "before any run (a test; as root it drops the capability that lets root write "
+          "read-only files, with setpriv). A local Ray instance started by `--backend ray` "
+          "without `--address` listens on loopback only and starts no dashboard (a test "
+          "reads every listening socket of the sweep's process tree from `/proc`). A "
+          "property-based test (hypothesis, derandomized) draws values of every type for "
+          "every config field, every hill-car flag and every member of a saved utility: "
+          "each gives a result or one `InvalidInputError`, within 5 s, its file unchanged.")
 
 
 if __name__ == "__main__":
