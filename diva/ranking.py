@@ -42,7 +42,11 @@ CONSTRAINTS = ("sampled", "consecutive", "all")
 MAX_EXACT_CONSTRAINTS = 6_000
 # Any ranker: two int64 indices per constraint (160 MB at this bound) before the solver.
 MAX_CONSTRAINTS = 10_000_000
-_KERNEL_CHUNK = 2**24  # kernel entries per decision_function slice (128 MB)
+# Kernel entries of one decision_function block (512 MB): larger batches go in slices, so
+# the block stays bounded (a batch below it takes the one-block path unchanged; slices
+# agree with it to ~1e-11, not bit for bit, so the bound sits above every batch the
+# studies score: 12,000 support states x 5,000 states is 6e7).
+_KERNEL_CHUNK = 2**26
 
 
 def constraint_count(lengths, constraints: str = "sampled", n_pairs: int = 2000) -> int:
