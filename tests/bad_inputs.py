@@ -260,6 +260,10 @@ CASES = (
     Case("size", ("hill-car", "--method", "diva-mf", "--pairs", "7000"), "6,000"),
     Case("size", ("bicycle", "--method", "diva-mf", "--transitions", "10", "--pairs", "46"),
          "pairs that 10 transitions make"),
+    Case("size", ("bicycle", "--iterations", "100", "--iteration-steps", "10000000"),
+         "control steps, more than the 1,000,000,000"),
+    Case("size", ("suite", "pendulum", "swingup", "--iteration-steps", "1000000000000"),
+         "argument --iteration-steps"),
     # Normalised, not refused: -0 and 0 are one friction.
     Case("normalised", ("sweep", "friction", "--frictions=-0,0", "--runs", "1", "--methods",
                         "diva", "--db", "{tmp}/zero.sqlite", "--json"), "", refused=False),

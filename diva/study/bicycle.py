@@ -125,6 +125,7 @@ class BicycleConfig:
         check_real("start_angle", self.start_angle, 0.0, FALL_TILT, high_open=True)
         check_real("start_rate", self.start_rate, 0.0, MAX_START_RATE)
         self.ranking.check()
+        self.iteration.check()
         self.model_free.check()
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)

@@ -66,6 +66,7 @@ class HillCarConfig:
         check_real("friction", self.friction)  # its range is the task's to check
         validate_fields(self)
         self.ranking.check()
+        self.iteration.check()
         self.model_free.check()
         # Sizes, before any work: the look-ahead tree and the ranking problem.
         check_lookahead(3, self.depth, 1)

@@ -94,6 +94,10 @@ class Planning:
                           n_sub_steps)
 
 
+MAX_ITERATION_STEPS = 10_000_000  # control steps of one greedy run of rank iteration
+MAX_ITERATION_TOTAL = 1_000_000_000  # control steps of all of them
+
+
 # The sampling planner's fields, for studies that plan with the look-ahead only.
 SAMPLING_FIELDS = ("planner", "horizon", "knots", "samples", "noise", "plan_iterations",
                    "elites", "plan_score")
@@ -111,10 +115,21 @@ class Iteration:
                                        maximum=MAX_ITERATION_RUNS)
     holdout: int = config_field(4, "iterations: held-out starts that decide when to stop",
                                 maximum=MAX_ITERATION_RUNS)
-    iteration_steps: int = config_field(1000, "iterations: step limit of each greedy run")
+    iteration_steps: int = config_field(1000, "iterations: step limit of each greedy run",
+                                        maximum=MAX_ITERATION_STEPS)
     event: str = config_field("auto", "iterations: what a run's steps count to: goal "
                                       "(entering the success region), fall (leaving it), "
                                       "auto (the task's own)", choices=("auto", *EVENTS))
+
+    def check(self) -> None:
+        """Raises `InvalidInputError` if the iterations' greedy runs would simulate more
+        than `MAX_ITERATION_TOTAL` control steps (a product of three sizes)."""
+        steps = self.iterations * (self.iteration_runs + self.holdout) * self.iteration_steps
+        if steps > MAX_ITERATION_TOTAL:
+            raise InvalidInputError(
+                f"{self.iterations} iterations x {self.iteration_runs + self.holdout} runs x "
+                f"{self.iteration_steps} steps is {steps:,} control steps, more than the "
+                f"{MAX_ITERATION_TOTAL:,} allowed")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -116,6 +116,7 @@ class SuiteConfig:
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
         self.ranking.check()
+        self.iteration.check()
         if not self.env:  # a user environment's sizes are checked once it is built
             self.check_sizes(3 ** actuator_count(self.domain, self.task))
 
