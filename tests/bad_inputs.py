@@ -301,16 +301,19 @@ def _npz(path: Path, **arrays) -> Path:
     return path
 
 
+def saved_arrays(ranker, path: Path) -> dict[str, np.ndarray]:
+    """`ranker` fitted on one seeded 20-state sequence, saved to `path`; its arrays."""
+    ranker.fit([np.random.default_rng(0).normal(size=(20, 2))]).save(path)
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
+
+
 def utility_files(tmp: Path) -> dict[str, Path]:
     """Crafted saved-utility files, each malformed in one way (a good one included)."""
     import diva
 
-    rng = np.random.default_rng(0)
-    ranker = diva.RankSVM(gamma=1.0, C=10.0, n_pairs=50).fit([rng.normal(size=(20, 2))])
     good = tmp / "good.npz"
-    ranker.save(good)
-    with np.load(good) as data:
-        arrays = {k: data[k] for k in data.files}
+    arrays = saved_arrays(diva.RankSVM(gamma=1.0, C=10.0, n_pairs=50), good)
     params = json.loads(str(arrays["params"]))
     files = {"good": good}
     for name, change in (
@@ -381,12 +384,8 @@ def fast_utility_files(tmp: Path) -> dict[str, Path]:
     """Saved FastRankSVM files malformed in one way each."""
     import diva
 
-    rng = np.random.default_rng(0)
-    ranker = diva.FastRankSVM(n_pairs=50, n_components=10).fit([rng.normal(size=(20, 2))])
-    good = tmp / "fast_good.npz"
-    ranker.save(good)
-    with np.load(good) as data:
-        arrays = {k: data[k] for k in data.files}
+    arrays = saved_arrays(diva.FastRankSVM(n_pairs=50, n_components=10),
+                          tmp / "fast_good.npz")
     files = {}
     for name, change in (
             ("zero components", {"components": arrays["components"][:0],

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bad_inputs import saved_arrays
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -74,15 +75,10 @@ def test_any_value_on_the_command_line_parses_or_is_refused_with_one_line(field,
 
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory) -> dict:
-    rng = np.random.default_rng(0)
     folder = tmp_path_factory.mktemp("saved")
-    arrays = {}
-    for kind, ranker in (("exact", diva.RankSVM(gamma=1.0, n_pairs=50)),
-                         ("fast", diva.FastRankSVM(n_pairs=50, n_components=10))):
-        path = folder / f"{kind}.npz"
-        ranker.fit([rng.normal(size=(20, 2))]).save(path)
-        with np.load(path) as data:
-            arrays[kind] = {k: data[k] for k in data.files}
+    arrays = {kind: saved_arrays(ranker, folder / f"{kind}.npz") for kind, ranker in (
+        ("exact", diva.RankSVM(gamma=1.0, n_pairs=50)),
+        ("fast", diva.FastRankSVM(n_pairs=50, n_components=10)))}
     return {"folder": folder, "arrays": arrays}
 
 

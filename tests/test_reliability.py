@@ -21,6 +21,7 @@ from bad_inputs import (
     http_server,
     our_store,
     prepare,
+    saved_arrays,
     stray_wal,
     utility_files,
     zip_bomb,
@@ -140,12 +141,8 @@ def test_a_zip_bomb_is_refused_by_its_declared_size(tmp_path, monkeypatch):
 
 
 def test_fast_ranker_file_is_validated(tmp_path):
-    rng = np.random.default_rng(0)
-    ranker = diva.FastRankSVM(n_pairs=50, n_components=10).fit([rng.normal(size=(20, 2))])
-    path = tmp_path / "fast.npz"
-    ranker.save(path)
-    with np.load(path) as data:
-        arrays = {k: data[k] for k in data.files}
+    arrays = saved_arrays(diva.FastRankSVM(n_pairs=50, n_components=10),
+                          tmp_path / "fast.npz")
     np.savez(tmp_path / "bad.npz", **{**arrays, "coef": arrays["coef"][:-1]})
     with pytest.raises(diva.saved.SavedUtilityError, match="coef has shape"):
         diva.FastRankSVM.load(tmp_path / "bad.npz")
