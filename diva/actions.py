@@ -4,8 +4,25 @@ import itertools
 
 import numpy as np
 
-from diva.errors import InvalidInputError
+from diva.errors import InvalidInputError, InvalidInputTypeError
 from diva.hooks import hook
+
+
+def as_environment(env):
+    """`env` as the dm_control `Environment` the method needs (its physics is cloned and
+    stepped): a dm_control environment as it is; a gymnasium environment of one (shimmy's
+    `DmControlCompatibilityV0`, e.g. ``gymnasium.make("diva/HillCar-v0")``) unwrapped to
+    it; anything else refused with one `InvalidInputTypeError`."""
+    if hasattr(env, "physics") and hasattr(env, "task"):
+        return env
+    inner = getattr(getattr(env, "unwrapped", None), "_env", None)  # shimmy's dm_env
+    if hasattr(inner, "physics") and hasattr(inner, "task"):
+        return inner
+    raise InvalidInputTypeError(
+        f"expected a dm_control Environment (physics and task), got {type(env).__name__}: "
+        "a gymnasium environment works where it wraps one (shimmy's "
+        "DmControlCompatibilityV0, as diva.gym's HillCar-v0 and Bicycle-v0 do); others have "
+        "no MuJoCo physics to look ahead with")
 
 
 def action_table(env) -> tuple[tuple[str, ...], np.ndarray]:

@@ -6,7 +6,7 @@ import dm_env
 import numpy as np
 from tqdm.auto import tqdm
 
-from diva.actions import action_table, state_vector
+from diva.actions import action_table, as_environment, state_vector
 from diva.checks import check_int
 from diva.errors import InvalidInputError
 from diva.hooks import hook
@@ -59,6 +59,7 @@ def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
       task's rewards: the suite's episode return) and, if `record`, ``states``
       ``(steps + 1, d)`` and ``actions`` ``(steps,)``.
     """
+    env = as_environment(env)
     episodes = check_int("episodes", episodes)
     if starts is not None and not callable(starts) and not isinstance(starts, str):
         starts = list(starts)

@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from diva.actions import as_environment
 from diva.checks import check_int
 from diva.errors import InvalidInputError
 from diva.simulator import MuJoCoSimulator, Simulator
@@ -148,7 +149,7 @@ class GreedyPolicy:
 
     def __init__(self, env, utility, depth: int = 1, hold: int = 1,
                  simulator: Simulator | None = None, batched: bool = True):
-        self.env = env
+        self.env = env = as_environment(env)
         self.simulator = simulator if simulator is not None else MuJoCoSimulator.from_env(env)
         self.lookahead = LookAhead(self.simulator, utility, depth=depth, hold=hold,
                                    batched=batched)

@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from diva.actions import action_table
+from diva.actions import action_table, as_environment
 from diva.checks import check_int, check_real
 from diva.errors import InvalidInputError
 from diva.hooks import hook
@@ -142,6 +142,7 @@ def murphy_sequences(env, n: int = 1, length: int = 1000, behaviour: str | int =
       A list of ``(length, d)`` arrays of state vectors, earlier = better. The
       environment's physics is restored to its state before the call.
     """
+    env = as_environment(env)
     names, controls = action_table(env)
     action = behaviour_index(behaviour, names, controls)
     perturbation = check_real("perturbation", perturbation, 0.0, MAX_PERTURBATION)

@@ -36,7 +36,7 @@ import numpy as np
 from dm_control.rl import control
 from mujoco import rollout
 
-from diva.actions import observation_vector
+from diva.actions import as_environment, observation_vector
 from diva.checks import check_choice, check_int, check_real
 from diva.errors import InvalidInputError
 from diva.hooks import hook
@@ -94,7 +94,7 @@ class SamplingPlanner:
                  knots: int = 5, samples: int = 32, noise: float = 0.5,
                  iterations: int = 1, elites: int = 4, objective: str = "end",
                  seed: int = 0, nthread: int | None = None):
-        self.env = env
+        self.env = env = as_environment(env)
         self.method = check_choice("method", method, PLANNERS[1:])
         self.objective = check_choice("objective", objective, OBJECTIVES)
         self.noise = check_real("noise", noise, 0.0)

@@ -30,7 +30,7 @@ from scipy.spatial.distance import pdist
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import NotFittedError
 
-from diva.actions import action_table, state_vector
+from diva.actions import action_table, as_environment, state_vector
 from diva.checks import check_int, check_kappa
 from diva.errors import InvalidInputError
 from diva.lookahead import as_utility
@@ -65,6 +65,7 @@ def sample_transitions(env, n: int, start="random", late: bool = False,
     task's `random_state`; or a callable ``rng -> state``) on `env`'s physics, through
     the task (its action noise applies; `simulator`, if given, must be built with
     ``through_task=True``). The physics is restored afterwards."""
+    env = as_environment(env)
     sim = MuJoCoSimulator.from_env(env, through_task=True) if simulator is None else simulator
     with preserved(sim):
         return transitions_from_simulator(sim, lambda rng: set_start(env, start, rng), n,
@@ -367,6 +368,7 @@ class QPolicy:
     """``argmax_a Q_U(s, a)`` on a dm_control environment's state vector: no simulator."""
 
     def __init__(self, env, qutility: Qutility):
+        env = as_environment(env)
         names, _ = action_table(env)
         if len(names) != qutility.n_actions:
             raise InvalidInputError(f"the Qutility has {qutility.n_actions} actions, the task "

@@ -20,12 +20,13 @@ import json
 import numbers
 
 import numpy as np
+from scipy.sparse import issparse
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import NotFittedError
 from sklearn.svm import SVC
 
 from diva.checks import check_choice, check_int, check_real
-from diva.errors import InvalidInputError
+from diva.errors import InvalidInputError, InvalidInputTypeError
 from diva.saved import (
     SavedUtilityError,
     check_count,
@@ -47,6 +48,7 @@ MAX_CONSTRAINTS = 10_000_000
 # agree with it to ~1e-11, not bit for bit, so the bound sits above every batch the
 # studies score: 12,000 support states x 5,000 states is 6e7).
 _KERNEL_CHUNK = 2**26
+_SCORE_BLOCK = 1024  # rows of the pair comparison matrix `score` holds at once
 
 
 def constraint_count(lengths, constraints: str = "sampled", n_pairs: int = 2000) -> int:
@@ -71,10 +73,21 @@ def check_constraint_count(count: int, ranker: str = "exact") -> int:
     return count
 
 
+def _dense(array, what: str) -> np.ndarray:
+    """`array` as a float array; sparse and complex input refused (scikit-learn's
+    wording: a ranker over states needs dense real vectors)."""
+    if issparse(array):
+        raise InvalidInputTypeError(f"{what}: sparse input is not supported; pass dense "
+                                    "(length, d) arrays")
+    if np.iscomplexobj(array):
+        raise InvalidInputError(f"{what}: Complex data not supported")
+    return np.asarray(array, dtype=float)
+
+
 def _check_sequences(sequences) -> list[np.ndarray]:
-    if isinstance(sequences, np.ndarray) and sequences.ndim == 2:
+    if issparse(sequences) or (isinstance(sequences, np.ndarray) and sequences.ndim == 2):
         sequences = [sequences]
-    sequences = [np.asarray(seq, dtype=float) for seq in sequences]
+    sequences = [_dense(seq, "sequences") for seq in sequences]
     if not sequences:
         raise InvalidInputError("need at least one sequence, got none")
     dims = {seq.shape[1] if seq.ndim == 2 else None for seq in sequences}
@@ -82,10 +95,14 @@ def _check_sequences(sequences) -> list[np.ndarray]:
         raise InvalidInputError(
             f"sequences must be 2-D (length, d) arrays of one d, got shapes "
             f"{[seq.shape for seq in sequences]}")
+    if dims == {0}:
+        raise InvalidInputError(f"sequences have 0 feature(s) (shape={sequences[0].shape}) "
+                                "while a minimum of 1 is required.")
     for i, seq in enumerate(sequences):
         if len(seq) < 2:
             raise InvalidInputError(
-                f"sequence {i} has {len(seq)} state(s); an MSS needs at least 2")
+                f"sequence {i} has {len(seq)} state(s) (n_samples = {len(seq)}); an MSS "
+                "needs at least 2")
         if not np.all(np.isfinite(seq)):
             raise InvalidInputError(f"sequence {i} holds NaN or infinite states")
     return sequences
@@ -184,6 +201,26 @@ class RankSVM(BaseEstimator):
         better, worse = sequence_pairs([len(s) for s in sequences], self.constraints,
                                        self.n_pairs, rng)
         return self._fit_indexed(np.concatenate(sequences), better, worse)
+
+    def score(self, sequences, y=None) -> float:
+        """The fraction of the ranking constraints that `sequences` make, all of them
+        (every pair ``i < j`` of states of one sequence: ``U(s_i) > U(s_j)`` wanted, not
+        the fit's sample), that U orders right; a tie counts half. 1 orders every
+        sequence perfectly, 0.5 is chance: on held-out MSS it is the pairwise accuracy
+        that scikit-learn's model selection (``cross_val_score``, ``GridSearchCV``)
+        maximises, and ``2 x score - 1`` is Kendall's τ against the time order."""
+        del y
+        sequences = _check_sequences(sequences)
+        right, total = 0.0, 0
+        for seq in sequences:
+            u = self.decision_function(seq)
+            for start in range(0, len(u), _SCORE_BLOCK):  # rows of the pair matrix
+                rows = u[start:start + _SCORE_BLOCK, None]
+                later = np.arange(len(u))[None, :] > np.arange(start, start + len(rows))[:, None]
+                right += float(((rows > u[None, :]) & later).sum()
+                               + 0.5 * ((rows == u[None, :]) & later).sum())
+            total += len(u) * (len(u) - 1) // 2
+        return right / total
 
     def fit_pairs(self, better, worse) -> RankSVM:
         """Fits U so that ``U(better[i]) > U(worse[i])`` for each row i."""
@@ -325,9 +362,13 @@ class RankSVM(BaseEstimator):
         if not hasattr(self, fitted):
             raise NotFittedError(
                 f"this {type(self).__name__} is not fitted yet; call fit or fit_pairs first")
-        x = np.asarray(states, dtype=float)
+        x = _dense(states, "states")
         if x.ndim not in (1, 2) or x.shape[-1] != self.n_features_in_:
-            raise InvalidInputError(f"expected states (n, {self.n_features_in_}), got {x.shape}")
+            raise InvalidInputError(
+                f"X has {x.shape[-1] if x.ndim else 0} features, but {type(self).__name__} "
+                f"is expecting {self.n_features_in_} features as input (states (n, "
+                f"{self.n_features_in_}) or one state ({self.n_features_in_},)), got shape "
+                f"{x.shape}")
         if not np.isfinite(x).all():
             raise InvalidInputError("states must be finite (a NaN or infinite component has "
                                     "no utility)")

@@ -15,7 +15,7 @@ import numpy as np
 from dm_control.rl import control
 from mujoco import rollout
 
-from diva.actions import action_table, observation_vector
+from diva.actions import action_table, as_environment, observation_vector
 from diva.errors import InvalidInputError
 from diva.hooks import hook
 
@@ -124,7 +124,9 @@ class MuJoCoSimulator:
 
     @classmethod
     def from_env(cls, env, through_task: bool = False) -> "MuJoCoSimulator":
-        """The simulator of a dm_control `Environment`, with its discrete action table."""
+        """The simulator of a dm_control `Environment` (or a gymnasium wrapper of one),
+        with its discrete action table."""
+        env = as_environment(env)
         _, controls = action_table(env)
         physics = env.physics
         # dm_control's own check that the control step is a whole number of physics steps.

@@ -25,8 +25,10 @@ SUITE_TASKS = dm_suite.ALL_TASKS  # every dm_control.suite task (adapted from it
 ADAPTED_SUITE_TASKS = suite.TASKS  # those with an adapter of their own
 
 
-def load(domain, task, task_kwargs=None, environment_kwargs=None):
-    """Returns the dm_control `Environment` of `domain`/`task`, like `dm_control.suite.load`.
+def load(domain=None, task=None, task_kwargs=None, environment_kwargs=None, *,
+         domain_name=None, task_name=None):
+    """Returns the dm_control `Environment` of `domain`/`task`, like `dm_control.suite.load`
+    (whose keyword names, `domain_name` and `task_name`, are accepted too).
 
     Args:
       domain: a domain name, e.g. ``"hill_car"``, or any `dm_control.suite` domain
@@ -42,6 +44,12 @@ def load(domain, task, task_kwargs=None, environment_kwargs=None):
       ValueError: for an unknown domain or task (naming the valid ones), or a task
         parameter out of its range.
     """
+    for name, short, long in (("domain", domain, domain_name), ("task", task, task_name)):
+        if (short is None) == (long is None):
+            raise InvalidInputError(f"give the {name} once: as {name} or as {name}_name "
+                                    f"(dm_control's keyword), got {short!r} and {long!r}")
+    domain = domain if domain is not None else domain_name
+    task = task if task is not None else task_name
     suite_domains = sorted({d for d, _ in SUITE_TASKS})
     if domain in suite_domains:
         return suite.load(domain, task, task_kwargs, environment_kwargs)

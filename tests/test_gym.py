@@ -8,7 +8,8 @@ pytest.importorskip("shimmy")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-import diva.gym  # noqa: E402, F401  (registers the environments)
+import diva  # noqa: E402
+import diva.gym  # noqa: E402  (registers the environments)
 
 
 @pytest.mark.parametrize("name", ["diva/HillCar-v0", "diva/Bicycle-v0",
@@ -53,3 +54,16 @@ def test_randlov_bicycle_takes_render_mode_as_gymnasium_passes_it():
     assert env.unwrapped.render_mode is None
     with pytest.raises(InvalidInputError, match=r"renders nothing.*render_mode='rgb_array'"):
         gymnasium.make("diva/RandlovBicycle-v0", render_mode="rgb_array")
+
+
+def test_the_method_takes_a_gymnasium_env_of_a_dm_control_task_and_refuses_others():
+    env = gymnasium.make("diva/HillCar-v0", friction=0.01)
+    from_gym = diva.murphy_sequences(env, n=1, length=30)
+    raw = diva.murphy_sequences(diva.tasks.load("hill_car", "reach_top", {"friction": 0.01}),
+                                n=1, length=30)
+    np.testing.assert_array_equal(from_gym[0], raw[0])
+    utility = diva.RankSVM(gamma=1.0, n_pairs=100).fit(from_gym)
+    (episode,) = diva.evaluate(env, diva.GreedyPolicy(env, utility), episodes=1)
+    assert episode["steps"] > 0
+    with pytest.raises(diva.InvalidInputError, match="dm_control Environment"):
+        diva.murphy_sequences(gymnasium.make("diva/RandlovBicycle-v0"))

@@ -137,3 +137,13 @@ def test_mjcf_loads_from_package_data():
     assert "<mujoco" in xml
     with pytest.raises(FileNotFoundError):
         models.read("missing.xml")
+
+
+def test_load_takes_dm_control_keyword_names():
+    by_keyword = tasks.load(domain_name="hill_car", task_name="reach_top",
+                            task_kwargs={"friction": 0.01})
+    assert by_keyword.task.friction == tasks.load("hill_car", "reach_top",
+                                                  {"friction": 0.01}).task.friction
+    assert tasks.load("pendulum", task_name="swingup").action_spec().shape == (1,)
+    with pytest.raises(diva.InvalidInputError, match="give the domain once"):
+        tasks.load("hill_car", "reach_top", domain_name="hill_car")

@@ -115,3 +115,61 @@ def test_set_params_after_fit_does_not_change_the_utility():
     assert ranker.gamma_ == 2.0
     with pytest.raises(ValueError, match="gamma"):
         diva.RankSVM(gamma=True).fit(sequences)
+
+
+def test_score_is_the_pairwise_accuracy_and_kendall_tau_against_time():
+    rng = np.random.default_rng(3)
+    train, held_out = monotone_sequences(rng, n=4), monotone_sequences(rng, n=1)
+    ranker = diva.RankSVM(gamma=1.0, n_pairs=300).fit(train)
+    u = ranker.decision_function(held_out[0])
+    tau = kendall_tau(-np.arange(len(u)), u)  # earlier states should score higher
+    assert ranker.score(held_out) == pytest.approx((tau + 1) / 2)
+    assert 0.9 < ranker.score(held_out) <= 1.0
+    flat = diva.RankSVM(gamma=1.0, n_pairs=300).fit(train)
+    flat.dual_coef_ = np.zeros_like(flat.dual_coef_)  # U constant: every pair a tie
+    assert flat.score(held_out) == 0.5
+
+
+def test_model_selection_over_a_list_of_sequences():
+    from sklearn.model_selection import GridSearchCV, cross_val_score
+
+    sequences = monotone_sequences(np.random.default_rng(4), n=6)
+    search = GridSearchCV(diva.RankSVM(n_pairs=200), {"gamma": [0.01, 1.0, 10.0]}, cv=3)
+    search.fit(sequences)
+    means = search.cv_results_["mean_test_score"]
+    assert search.best_score_ == means.max() and len(set(means)) == 3  # gamma matters
+    held_out = monotone_sequences(np.random.default_rng(5), n=1)
+    assert search.best_estimator_.score(held_out) > 0.95  # refitted on all six
+    scores = cross_val_score(diva.FastRankSVM(n_pairs=200, n_components=20), sequences, cv=3)
+    assert len(scores) == 3 and np.all(scores > 0.8)
+
+
+# scikit-learn checks that cannot apply to a ranker over sequences, and why.
+NOT_APPLICABLE = {
+    # One state (d,) is scored as a scalar on purpose: a greedy policy scores one state.
+    "check_fit2d_predict1d",
+}
+
+
+def _failed_checks(estimator) -> set[str]:
+    from sklearn.utils import estimator_checks
+
+    try:  # scikit-learn >= 1.6 reports every check
+        results = estimator_checks.check_estimator(estimator, on_fail=None)
+        return {r["check_name"] for r in results if r["status"] == "failed"}
+    except TypeError:  # 1.5: generate the checks and run them
+        failed = set()
+        for est, check in estimator_checks.check_estimator(estimator, generate_only=True):
+            try:
+                check(est)
+            except Exception:  # any failure of a check is its verdict
+                failed.add(getattr(check, "func", check).__name__)
+        return failed
+
+
+@pytest.mark.filterwarnings("ignore")
+@pytest.mark.parametrize("ranker", [diva.RankSVM(n_pairs=50),
+                                    diva.FastRankSVM(n_pairs=50, n_components=10)],
+                         ids=["exact", "fast"])
+def test_scikit_learn_estimator_checks_pass_but_the_listed_ones(ranker):
+    assert _failed_checks(ranker) <= NOT_APPLICABLE
