@@ -298,7 +298,7 @@ def _sweep(args) -> int:
     jobs = friction_jobs(parse_frictions(args.frictions), parse_methods(args.methods),
                          args.runs, args.sarsa_episodes)
     summary = run_sweep(jobs, db=args.db, sweep=args.kind, backend=args.backend,
-                        address=args.address, n_jobs=args.jobs, progress=not args.json,
+                        address=args.address, n_jobs=args.jobs, progress=True,
                         echo=_echo)
     if args.json:
         json.dump(summary, sys.stdout)
@@ -329,7 +329,7 @@ def _reproduce(args) -> int:
 
     _check_backend(args)
     result = reproduce(args.out, args.db, quick=args.quick, n_jobs=args.jobs,
-                       backend=args.backend, address=args.address, progress=not args.json,
+                       backend=args.backend, address=args.address, progress=True,
                        echo=_echo)
     if args.json:
         json.dump(result, sys.stdout)
@@ -355,7 +355,7 @@ def _oracle(args) -> int:
     tasks.load("hill_car", "reach_top", {"friction": args.friction})  # validates it
     print(f"diva: oracle: value iteration on a {n_positions} x {n_speeds} grid (friction "
           f"{args.friction}) ...", file=sys.stderr)
-    oracle = solve(args.friction, n_positions, n_speeds)
+    oracle = solve(args.friction, n_positions, n_speeds, progress=True)
     print(f"diva: oracle: {oracle.iterations} iterations in {oracle.seconds:.1f} s; "
           f"{args.episodes} optimal episodes ...", file=sys.stderr)
     episodes = optimal_episodes(oracle, args.friction, args.episodes, args.seed)
@@ -386,7 +386,8 @@ def _report(args) -> int:
     check_output_folder("--out", args.out)
     result: dict = {"out": str(args.out)}
     if not args.no_sweep:
-        written = write_report(db=args.db, out=args.out, oracle=args.oracle, echo=_echo)
+        written = write_report(db=args.db, out=args.out, oracle=args.oracle, echo=_echo,
+                               progress=True)
         result.update(written)
         if not args.json:
             print(f"wrote {written['figure']} and {written['table']} ({written['runs']} runs)")
@@ -421,7 +422,7 @@ def _bicycle(args) -> int:
     print(f"diva: bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} "
           "steps ...", file=sys.stderr)
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
-                      progress=not args.json)
+                      progress=True)
     result["config"]["recipe"] = args.recipe
     _emit(result, args, lambda result: _print_bicycle(result, config))
 
@@ -466,7 +467,7 @@ def _suite(args) -> int:
     env = make_suite_env(config)  # a task without a known goal is refused here, before work
     print(f"diva: suite {config.name}, {config.method}, {config.episodes} "
           "episodes ...", file=sys.stderr)
-    result, artifacts = suite_run(config, progress=not args.json, record=args.rrd is not None,
+    result, artifacts = suite_run(config, progress=True, record=args.rrd is not None,
                                   env=env)
     _emit(result, args, lambda result: _print_suite(result, config))
 
@@ -565,7 +566,7 @@ def _run_hill_car(config: HillCarConfig, args) -> int:
     start = time.perf_counter()
     print(f"diva: hill car, friction {config.friction}, {config.episodes} episodes ...",
           file=sys.stderr)
-    result, artifacts = hill_car_run(config, progress=not args.json,
+    result, artifacts = hill_car_run(config, progress=True,
                                      record=args.rrd is not None)
     result["timings"]["wall_s"] = time.perf_counter() - start
     _emit(result, args, _print_hill_car)

@@ -75,3 +75,21 @@ def test_report_json_names_the_files(tmp_path, capsys):
     assert cli.main(["report", "--db", db, "--out", str(tmp_path), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["runs"] > 0 and result["figure"].endswith("fig2_friction.png")
+
+
+@pytest.mark.parametrize("args, progress", [
+    (["hill-car", "--episodes", "2", "--mss-length", "50"], "episodes: 100%"),
+    (["bicycle", "--model", "randlov", "--steps", "20", "--runs", "2", "--jobs", "1"],
+     "bicycle runs: 100%"),
+    (["oracle", "--grid", "21x21", "--episodes", "1"], "value iteration (friction 0.01)"),
+    (["sweep", "friction", "--runs", "1", "--frictions", "0.01", "--methods", "diva",
+      "--jobs", "1", "--db", "{tmp}/s.sqlite"], "sweep friction: 100%"),
+], ids=["hill-car", "bicycle", "oracle", "sweep"])
+def test_long_commands_show_progress_on_stderr_under_json(args, progress, tmp_path, capsys):
+    from diva import cli
+
+    code = cli.main([a.replace("{tmp}", str(tmp_path)) for a in args] + ["--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    json.loads(out)  # stdout: exactly one JSON object
+    assert progress in err

@@ -83,8 +83,11 @@ def check_grid(n_positions, n_speeds) -> tuple[int, int]:
 
 
 def solve(friction: float, n_positions: int = 171, n_speeds: int = 141,
-          max_iter: int = 5000, threads: int | None = None) -> Oracle:
-    """Value iteration for the hill car at `friction` on an n_positions x n_speeds grid."""
+          max_iter: int = 5000, threads: int | None = None, progress: bool = False) -> Oracle:
+    """Value iteration for the hill car at `friction` on an n_positions x n_speeds grid
+    (with `progress`, its sweeps and their largest change on stderr)."""
+    from tqdm.auto import tqdm
+
     n_positions, n_speeds = check_grid(n_positions, n_speeds)
     start = time.perf_counter()
     env = tasks.load("hill_car", "reach_top", {"friction": friction})
@@ -101,14 +104,20 @@ def solve(friction: float, n_positions: int = 171, n_speeds: int = 141,
     index, weight = index.reshape(3, n, 4), weight.reshape(3, n, 4)
     values = np.zeros(n)
     iteration = 0
+    bar = tqdm(desc=f"value iteration (friction {friction:g})", unit=" sweeps",
+               disable=not progress)
     while iteration < max_iter:
         iteration += 1
         follow = (values[index] * weight).sum(axis=2)  # (3, n)
         new = np.minimum(1.0 + np.where(done, 0.0, follow).min(axis=0), TIME_LIMIT)
-        converged = np.max(np.abs(new - values)) < 1e-9
+        change = np.max(np.abs(new - values))
         values = new
-        if converged:
+        bar.update()
+        if iteration % 50 == 0:
+            bar.set_postfix(change=f"{change:.1e}")  # converged below 1e-9
+        if change < 1e-9:
             break
+    bar.close()
     return Oracle(positions, speeds, values.reshape(n_speeds, n_positions),
                   float(task.goal_position), iteration, time.perf_counter() - start)
 

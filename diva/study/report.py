@@ -103,16 +103,19 @@ def markdown_table(stats: dict) -> str:
     return head + "".join(lines)
 
 
-def optimality_table(rows: list[dict], grid=(341, 281)) -> str:
+def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False) -> str:
     """Mean optimality ratio (steps / the oracle's optimal steps from the run's start) per
-    method and friction, over the runs that reached the goal."""
+    method and friction, over the runs that reached the goal (with `progress`, the
+    frictions solved so far on stderr)."""
+    from tqdm.auto import tqdm
+
     from diva.study.oracle import optimal_episodes, solve
 
     labels = sorted({series_label(r) for r in rows})
     frictions = sorted({r["friction"] for r in rows})
     lines = ["| friction | optimal steps (mean) | " + " | ".join(labels) + " |\n",
              "|---" * (2 + len(labels)) + "|\n"]
-    for f in frictions:
+    for f in tqdm(frictions, desc="oracle per friction", disable=not progress):
         seeds = sorted({r["seed"] for r in rows if r["friction"] == f})
         optimum = {e["seed"]: e for e in optimal_episodes(solve(f, *grid), f,
                                                           episodes=max(seeds) + 1)}
@@ -132,12 +135,12 @@ def optimality_table(rows: list[dict], grid=(341, 281)) -> str:
 
 def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
                  oracle: bool = False, grid: tuple[int, int] = (341, 281), jobs=None,
-                 command: str | None = None, echo=None) -> dict:
+                 command: str | None = None, echo=None, progress: bool = False) -> dict:
     """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out` (with `oracle`,
     also the optimality ratios against the value-iteration oracle on `grid`). With
     `jobs`, only their runs are reported, and every one must be stored; `command` names
     the command in the page (default: the `diva report` one); `echo(line)` hears a
-    start line once the rows are read."""
+    start line once the rows are read; `progress` shows the oracle's frictions."""
     from diva.viz import figures
 
     path = Path(db)
@@ -167,5 +170,5 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
         + ("\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from the "
            f"same start (`diva.study.oracle`, grid {grid[0]} x {grid[1]}), mean over the runs "
            "that reached the goal (their count in brackets).\n\n"
-           + optimality_table(rows, grid) if oracle else ""))
+           + optimality_table(rows, grid, progress) if oracle else ""))
     return {"figure": str(figure), "table": str(table), "runs": len(rows)}

@@ -181,7 +181,8 @@ def reproduce(out="docs", db=None, quick: bool = False, n_jobs: int = -1,
     part("sweep", lambda: run_sweep(sweep_jobs, db, "friction", backend, address, n_jobs,
                                     progress))
     part("report", lambda: write_report(db, figures, oracle=True, grid=protocol.oracle_grid,
-                                        jobs=sweep_jobs, command=_command(quick, out, db)))
+                                        jobs=sweep_jobs, command=_command(quick, out, db),
+                                        progress=progress))
     part("bicycle", lambda: run_sweep(bike_jobs, db, BICYCLE_SWEEP, backend, address, n_jobs,
                                       progress))
     page = out / "reproduce_bicycle.md"
