@@ -7,6 +7,7 @@ tree: it reads the docstrings and type hints of the imported modules as they are
 Needs the ``docs`` extra (``pip install -e ".[docs]"``).
 """
 
+import html
 import importlib
 import importlib.util
 import pkgutil
@@ -39,7 +40,28 @@ def build(out: str | Path = "docs/api") -> Path:
     hidden = [name for name in api_modules() if name not in PACKAGES and hasattr(
         importlib.import_module(name.rsplit(".", 1)[0]), "__all__")]
     pdoc.pdoc(*PACKAGES, *hidden, output_directory=out)
-    return out / "index.html"
+    index = out / "index.html"  # pdoc's own only redirects to the first module
+    index.write_text(index_page(), encoding="utf-8")
+    return index
+
+
+def index_page() -> str:
+    """The reference's front page: every module, linked, with its docstring's first line."""
+    rows = []
+    for name in api_modules():
+        doc = (importlib.import_module(name).__doc__ or "").strip()
+        summary = html.escape(doc.splitlines()[0] if doc else "")
+        page = name.replace(".", "/") + ".html"
+        depth = name.count(".")
+        rows.append(f'<li style="margin-left:{2 * depth}em"><a href="{page}"><code>{name}'
+                    f"</code></a> — {summary}</li>")
+    return ("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            "<title>diva-rl API reference</title></head>\n<body style=\"font-family:"
+            "sans-serif;max-width:60em;margin:2em auto\">\n<h1>diva-rl API reference</h1>\n"
+            "<p>Every module of the package, with the first line of its docstring. Start "
+            "with <a href=\"diva.html\"><code>diva</code></a> (the method's public names) "
+            "and <a href=\"diva/study.html\"><code>diva.study</code></a> (the "
+            "experiments).</p>\n<ul>\n" + "\n".join(rows) + "\n</ul>\n</body></html>\n")
 
 
 def main(argv: list[str] | None = None) -> int:

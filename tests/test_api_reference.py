@@ -1,6 +1,7 @@
 """The API reference: every public class and function of diva, diva.tasks, diva.viz,
 diva.baselines and diva.study has a docstring, and pdoc builds a page for each module."""
 
+import html
 import importlib
 import inspect
 
@@ -43,6 +44,14 @@ def test_pdoc_builds_a_page_per_module(tmp_path):
     index = (tmp_path / "diva.html").read_text()
     for name in diva.__all__:
         assert f'id="{name}"' in index, name
+    front = (tmp_path / "index.html").read_text()
+    pages = {str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*.html")} - {"index.html"}
+    for module in _modules():  # every module named with its summary, every page linked
+        doc = (importlib.import_module(module).__doc__ or "").strip().splitlines()
+        assert f"<code>{module}</code>" in front
+        assert not doc or html.escape(doc[0])[:20] in front
+    for page in pages:
+        assert f'href="{page}"' in front, page
 
 
 def test_a_bad_output_folder_gets_one_line_and_exit_2(tmp_path, capsys):
