@@ -158,3 +158,28 @@ def optimal_episodes(oracle: Oracle, friction: float, episodes: int = 20,
 
     return evaluate(env, GreedyPolicy(env, utility), episodes=episodes, seed=seed,
                     record=True)
+
+
+def parse_grid(text: str) -> tuple[int, int]:
+    """``"341x281"`` as (positions, speeds), checked (`check_grid`)."""
+    try:
+        n_positions, n_speeds = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise InvalidInputError(f"--grid must look like 341x281, got {text!r}") from None
+    return check_grid(n_positions, n_speeds)
+
+
+def oracle_run(friction: float, grid: tuple[int, int], episodes: int = 20, seed: int = 0,
+               progress: bool = False) -> dict:
+    """`diva oracle`'s result: the optimum solved on `grid`, then its greedy episodes from
+    the seeded valley starts (``config``, ``episodes``, ``summary``)."""
+    oracle = solve(friction, *grid, progress=progress)
+    found = optimal_episodes(oracle, friction, episodes, seed)
+    steps = [e["steps"] for e in found]
+    return {"config": {"task": "hill_car/reach_top", "friction": friction,
+                       "grid": list(grid), "seed": seed},
+            "episodes": [{k: e[k] for k in ("seed", "steps", "success")} for e in found],
+            "summary": {"success_rate": float(np.mean([e["success"] for e in found])),
+                        "mean_steps": float(np.mean(steps)),
+                        "median_steps": float(np.median(steps)),
+                        "iterations": oracle.iterations, "solve_s": oracle.seconds}}
