@@ -76,6 +76,35 @@ def test_hill_car_recording_shows_every_rank_iterate(tmp_path):
     assert kinds["/iterations"] == {"AnnotationContext"}
 
 
+def translations(path, entity: str) -> np.ndarray:
+    """The per-step Transform3D translations logged at `entity`, in step order."""
+    rows = []
+    for chunk in RrdReader(str(path)).store().stream().to_chunks():
+        if chunk.entity_path == entity:
+            batch = chunk.to_record_batch()
+            steps = batch.column("step").to_pylist()
+            values = batch.column("Transform3D:translation").to_pylist()
+            rows += [(step, value[0]) for step, value in zip(steps, values, strict=True)]
+    return np.array([value for _, value in sorted(rows)])
+
+
+def test_the_bicycle_view_follows_the_frame_over_a_long_ride(tmp_path):
+    import dataclasses
+
+    from diva.study.bicycle import default_variant
+
+    config = dataclasses.replace(default_variant("mujoco"), steps=600)
+    path = record_run(config, seed=0, path=tmp_path / "long.rrd")
+    frame, follow = translations(path, "/world/frame"), translations(path, "/world/follow")
+    assert len(follow) == len(frame) >= 600 - 1 and frame[-1, 0] > 10.0  # it rode away
+    for step in (0, len(frame) // 2, len(frame) - 1):  # the view's origin is under it
+        np.testing.assert_allclose(follow[step], [frame[step, 0], frame[step, 1], 0.0])
+    from diva.viz.recording import _bicycle_blueprint
+
+    view = _bicycle_blueprint(scene=True).root_container.contents[0]
+    assert str(view.origin) == "/world/follow"  # the 3D view takes it as its origin
+
+
 def test_bicycle_recording_replays_the_bodies(tmp_path):
     from diva.study.bicycle import BicycleConfig
 

@@ -342,7 +342,22 @@ def record_bicycle(path, env, poses: tuple[np.ndarray, np.ndarray], states: np.n
         model = env.physics.model.ptr
         log_model(recording, model)
         log_body_poses(recording, model, *poses, env.control_timestep())
+        log_follow(recording, model, poses[0], env.control_timestep())
     return Path(path)
+
+
+FOLLOW = "world/follow"  # the 3D view's origin: the frame's ground point, without its turn
+
+
+def log_follow(recording, model, positions: np.ndarray, dt: float) -> None:
+    """Logs `FOLLOW` per step at the bicycle frame's (x, y) on the ground: the 3D view
+    takes it as its origin, so its camera moves with the bicycle (not rolling with its
+    lean) over a 30,000-step ride of hundreds of metres."""
+    frame = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "frame")
+    ground = positions[:, frame].copy()
+    ground[:, 2] = 0.0
+    recording.send_columns(FOLLOW, indexes=time_indexes(len(positions), dt),
+                           columns=rr.Transform3D.columns(translation=ground))
 
 
 def record_states(path, states: np.ndarray, actions: np.ndarray, dt: float, utility=None,
@@ -355,10 +370,10 @@ def record_states(path, states: np.ndarray, actions: np.ndarray, dt: float, util
 
 def _bicycle_blueprint(scene: bool) -> rrb.Blueprint:
     return _with_panels(rrb.Horizontal(
-        *([rrb.Spatial3DView(origin="/world", name="bicycle (camera follows the frame)",
+        *([rrb.Spatial3DView(origin="/" + FOLLOW, contents="/world/**",
+                             name="bicycle (camera follows the frame)",
                              eye_controls=rrb.EyeControls3D(
-                                 position=(-3.0, -3.0, 2.0), look_target=(0.5, 0.0, 0.6),
-                                 tracking_entity="/world/frame"))]
+                                 position=(-3.0, -3.0, 2.0), look_target=(0.5, 0.0, 0.6)))]
           if scene else []),
         rrb.Vertical(rrb.TimeSeriesView(origin="/bicycle", name="balance state and action"),
                      rrb.Spatial2DView(origin="/bicycle/utility",
