@@ -101,8 +101,10 @@ def test_the_bicycle_view_follows_the_frame_over_a_long_ride(tmp_path):
         np.testing.assert_allclose(follow[step], [frame[step, 0], frame[step, 1], 0.0])
     from diva.viz.recording import _bicycle_blueprint
 
-    view = _bicycle_blueprint(scene=True).root_container.contents[0]
+    layout, texts = _bicycle_blueprint(scene=True).root_container.contents
+    view = layout.contents[0]
     assert str(view.origin) == "/world/follow"  # the 3D view takes it as its origin
+    assert [str(v.origin) for v in texts.contents] == ["/config"]  # the config, readable
 
 
 def test_bicycle_recording_replays_the_bodies(tmp_path):

@@ -91,9 +91,13 @@ def _blueprint(scene: str | None, phase: str | None, series: str,
     return _with_panels(rrb.Horizontal(*views))
 
 
-def _with_panels(layout) -> rrb.Blueprint:
-    # The step timeline selected (not the wall-clock log time), side panels folded away.
+def _with_panels(layout, texts: tuple[str, ...] = ("config", "metrics")) -> rrb.Blueprint:
+    # The step timeline selected (not the wall-clock log time), side panels folded away,
+    # the run's config (and metrics) readable in text views under the layout.
     # `state=` is the panel argument from rerun-sdk 0.41 on (`expanded=` is gone in 0.45).
+    layout = rrb.Vertical(layout, rrb.Horizontal(*(
+        rrb.TextDocumentView(origin=f"/{name}", name=name) for name in texts)),
+        row_shares=[4, 1])
     return rrb.Blueprint(layout, rrb.TimePanel(timeline="step", state="expanded"),
                          rrb.BlueprintPanel(state="collapsed"),
                          rrb.SelectionPanel(state="collapsed"))
@@ -377,7 +381,8 @@ def _bicycle_blueprint(scene: bool) -> rrb.Blueprint:
           if scene else []),
         rrb.Vertical(rrb.TimeSeriesView(origin="/bicycle", name="balance state and action"),
                      rrb.Spatial2DView(origin="/bicycle/utility",
-                                       name="U(tilt, tilt rate), handlebar at rest"))))
+                                       name="U(tilt, tilt rate), handlebar at rest"))),
+        texts=("config",))
 
 
 def _log_bicycle(recording, states, actions, dt, utility, config) -> None:
