@@ -44,7 +44,8 @@ def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
     path = record_hill_car(tmp_path / "hill.rrd", result, artifacts, grid_shape=(8, 12))
     rows = entity_rows(path)
     for entity in ("/config", "/metrics", "/mss", "/phase/utility", "/phase/decisions",
-                   "/phase/q_decisions", "/phase/trajectory/0", "/phase/trajectory/1"):
+                   "/phase/q_decisions", "/phase/trajectory/0", "/phase/trajectory/1",
+                   "/phase/axes", "/phase/axes/labels", "/phase/range"):
         assert entity in rows, sorted(rows)
     steps = artifacts.episodes[0]["steps"]
     assert rows["/episode/0/position"] == steps + 2  # every state and the series' style
@@ -238,3 +239,17 @@ def test_a_long_floor_is_drawn_where_the_bodies_are():
     world_x = model.geom_pos[floor][0] + centre[0]
     half = box.half_sizes.as_arrow_array().to_pylist()[0][0]
     assert world_x - half <= 0.0 <= world_x + half  # the drawn piece covers the origin
+
+
+def test_phase_views_have_axes_and_the_decisions_their_own_view():
+    from diva.viz.recording import PhaseGrid, _blueprint
+
+    blueprint = _blueprint("hill car", "U", "/episode", decisions=True)
+    layout, texts = blueprint.root_container.contents
+    _, phase = layout.contents  # the 3D scene and the series; the phase plane
+    field, decisions = phase.contents
+    assert [str(v.origin) for v in texts.contents] == ["/config", "/metrics"]
+    assert str(field.origin) == str(decisions.origin) == "/phase"
+    grid = PhaseGrid([-1.2, -2.0], [0.5, 2.0], shape=(5, 9))
+    # Tick positions land on the image's columns and rows at the bounds.
+    np.testing.assert_allclose(grid.pixels([[-1.2, 2.0], [0.5, -2.0]]), [[0, 0], [8, 4]])

@@ -17,6 +17,9 @@ Entities:
 - ``/phase/decisions`` (and ``/phase/q_decisions`` for the Qutility): the best action per
   grid state as a `SegmentationImage`, the actions named by the `AnnotationContext` at
   ``/phase`` (hill car in the paper's colours: forward red, backward blue, neutral green).
+- ``/phase/axes``, ``/phase/axes/labels``, ``/phase/range``: the phase image's frame,
+  labelled ticks in state units and axis names, and the field's colour range (rerun draws
+  no axes over an image); the decisions have a view of their own beside the field's.
 - ``/phase/mss``: the MSS states; ``/phase/trajectory/<k>``: episode ``k``'s state at each
   step, in the field's pixel coordinates (the blueprint shows them up to the cursor).
 - ``/episode/<k>/<state>``, ``/episode/<k>/action``: named, coloured series (hill car,
@@ -74,21 +77,30 @@ def _growing() -> list:
 
 
 def _blueprint(scene: str | None, phase: str | None, series: str,
-               iterations: int = 0) -> rrb.Blueprint:
-    views = []
-    if scene is not None:
-        views.append(rrb.Spatial3DView(origin="/world", name=scene))
+               iterations: int = 0, decisions: bool = False) -> rrb.Blueprint:
+    # Left: the 3D scene over the time series; right: the phase plane's field and, beside
+    # it in a view of their own (an overlay mixed the two colour maps), the decisions,
+    # each with the axes, the MSS and the episodes; then one small view per iterate.
+    left = [rrb.Spatial3DView(origin="/world", name=scene)] if scene is not None else []
+    left.append(rrb.TimeSeriesView(origin=series, name="time series"))
     right = []
     if phase is not None:
-        right.append(rrb.Spatial2DView(origin="/phase", name=phase, time_ranges=_growing()))
+        shared = ["+ /phase/axes/**", "+ /phase/mss", "+ /phase/trajectory/**"]
+        right.append(rrb.Spatial2DView(origin="/phase", name=phase, time_ranges=_growing(),
+                                       contents=["+ /phase/utility", "+ /phase/range",
+                                                 *shared]))
+        if decisions:
+            right.append(rrb.Spatial2DView(
+                origin="/phase", name="greedy decisions (colour = action)",
+                time_ranges=_growing(),
+                contents=["+ /phase/decisions", "+ /phase/q_decisions", *shared]))
     if iterations:
         # One small phase view per rank-iteration iterate: U_k and its greedy decisions.
         right.append(rrb.Horizontal(*(
             rrb.Spatial2DView(origin=f"/iterations/{k}", name=f"U_{k} and its decisions")
             for k in range(iterations))))
-    right.append(rrb.TimeSeriesView(origin=series, name="time series"))
-    views.append(rrb.Vertical(*right))
-    return _with_panels(rrb.Horizontal(*views))
+    columns = [rrb.Vertical(*left)] + ([rrb.Vertical(*right)] if right else [])
+    return _with_panels(rrb.Horizontal(*columns))
 
 
 def _with_panels(layout, texts: tuple[str, ...] = ("config", "metrics")) -> rrb.Blueprint:
@@ -168,6 +180,40 @@ class PhaseGrid:
         return np.stack([col, row], axis=1)
 
 
+def log_axes(recording, root: str, grid: PhaseGrid, names: tuple[str, str],
+             values: np.ndarray | None = None, ticks: int = 5) -> None:
+    """Axes drawn around the phase image at `root` (rerun's 2D views have none over an
+    image): a frame, `ticks` labelled ticks per axis in state units, the axes' names and,
+    for a field `values`, its colour range (viridis: dark = low U, yellow = high U)."""
+    w, h = grid.cols - 1, grid.rows - 1
+    tick = 0.025 * max(w, h)
+    strips = [np.array([[-0.5, -0.5], [w + 0.5, -0.5], [w + 0.5, h + 0.5], [-0.5, h + 0.5],
+                        [-0.5, -0.5]])]
+    points, labels = [], []
+    for value in np.linspace(grid.low[0], grid.high[0], ticks):  # x: the first component
+        col = grid.pixels([[value, grid.low[1]]])[0, 0]
+        strips.append(np.array([[col, h + 0.5], [col, h + 0.5 + tick]]))
+        points.append([col, h + 0.5 + 3 * tick])
+        labels.append(f"{value:.3g}")
+    for value in np.linspace(grid.low[1], grid.high[1], ticks):  # y: the second, upwards
+        row = grid.pixels([[grid.low[0], value]])[0, 1]
+        strips.append(np.array([[-0.5, row], [-0.5 - tick, row]]))
+        points.append([-0.5 - 4 * tick, row])
+        labels.append(f"{value:.3g}")
+    points += [[w / 2, h + 0.5 + 6 * tick], [-0.5 - 4 * tick, -0.5 - 3 * tick]]
+    labels += [f"{names[0]} →", f"↑ {names[1]}"]
+    recording.log(f"{root}/axes", rr.LineStrips2D(strips, colors=[(90, 90, 90)],
+                                                  radii=[0.08]), static=True)
+    recording.log(f"{root}/axes/labels", rr.Points2D(points, labels=labels, radii=[0.01],
+                                                     colors=[(40, 40, 40)],
+                                                     show_labels=True), static=True)
+    if values is not None:  # the field's colour range, below the x axis's name
+        recording.log(f"{root}/range", rr.Points2D(
+            [[w / 2, h + 0.5 + 10 * tick]], radii=[0.01], colors=[(40, 40, 40)],
+            labels=[f"U from {np.min(values):.3g} (dark) to {np.max(values):.3g} (yellow)"],
+            show_labels=True), static=True)
+
+
 def decision_map(env, utility, grid: PhaseGrid) -> np.ndarray:
     """Best depth-1 action index of `utility` at every grid state, ``(rows, cols)``."""
     from diva.hooks import hook
@@ -208,8 +254,8 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
     """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
     artifacts."""
     history = getattr(artifacts, "history", None)
-    blueprint = _blueprint("hill car", "utility, decisions, MSS, episodes", "/episode",
-                           iterations=len(history or ()))
+    blueprint = _blueprint("hill car", "utility U, MSS, episodes", "/episode",
+                           iterations=len(history or ()), decisions=True)
     with _stream(path, "diva_hill_car", blueprint) as recording:
         _log_hill_car(recording, result, artifacts, grid_shape)
     return Path(path)
@@ -231,19 +277,21 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
     grid = PhaseGrid(low, [env.task.goal_position, high[1]], grid_shape)
     utility = ranker.decision_function(grid.states).reshape(grid.rows, grid.cols)
     _field(recording, utility, ("speed", "position"))
+    log_axes(recording, "phase", grid, ("position (m)", "speed (m/s)"), utility)
     _annotate_actions(recording, names)
     for sequence in artifacts.sequences:
         recording.log("phase/mss", rr.Points2D(grid.pixels(sequence), radii=0.4,
                                                colors=(255, 255, 255)), static=True)
         recording.log("mss", rr.Points2D(sequence, radii=0.004), static=True)
     decisions = decision_map(env, ranker, grid)
-    recording.log("phase/decisions", rr.SegmentationImage(decisions, opacity=0.6),
-                  static=True)
+    recording.log("phase/decisions", rr.SegmentationImage(decisions), static=True)
     for it in history or ():
         # Each iterate's utility and greedy decisions, beside the selected one's (phase/,
         # whose map is not computed again).
         values = it.utility.decision_function(grid.states).reshape(grid.rows, grid.cols)
         recording.log(f"iterations/{it.iteration}/utility", _depth(values), static=True)
+        log_axes(recording, f"iterations/{it.iteration}", grid,
+                 ("position (m)", "speed (m/s)"), values)
         recording.log(f"iterations/{it.iteration}/decisions", rr.SegmentationImage(
             decisions if it.utility is ranker else decision_map(env, it.utility, grid),
             opacity=0.6), static=True)
@@ -252,7 +300,7 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
     policy = artifacts.policy
     if hasattr(policy, "qutility"):
         q_actions = policy.qutility.best_actions(grid.states).reshape(grid.rows, grid.cols)
-        recording.log("phase/q_decisions", rr.SegmentationImage(q_actions, opacity=0.6),
+        recording.log("phase/q_decisions", rr.SegmentationImage(q_actions, opacity=0.5),
                       static=True)
     dt = env.control_timestep()
     for k, episode in enumerate(artifacts.episodes[:5]):
@@ -325,6 +373,8 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
         grid = PhaseGrid(low, high, grid_shape)
         values = ranker.decision_function(grid.states).reshape(grid.rows, grid.cols)
         _field(recording, values, (names[1], names[0]) if names else ("y", "x"))
+        log_axes(recording, "phase", grid, tuple(names[:2]) if names else ("x", "y"),
+                 values)
         for sequence in artifacts.sequences:
             recording.log("phase/mss", rr.Points2D(grid.pixels(sequence), radii=0.4,
                                                    colors=(255, 255, 255)), static=True)
