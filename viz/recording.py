@@ -44,6 +44,14 @@ from diva.viz.scene import log_body_poses, log_model, time_indexes
 
 ACTION_RGB = {"backward": (31, 119, 180), "neutral": (44, 160, 44), "forward": (214, 39, 40)}
 _SERIES_RGB = [tuple(int(255 * c) for c in colormaps["tab10"](k)[:3]) for k in range(10)]
+_KIND_MAPS = ("Blues", "Greens", "Oranges", "Purples", "Reds", "Greys")
+
+
+def _shade(kind: int, episode: int) -> tuple[int, int, int]:
+    """A series' colour: its kind's hue (position blue, speed green, action orange, ...),
+    darker for earlier episodes, so kinds and episodes both read apart."""
+    level = 0.95 - 0.12 * (episode % 5)
+    return tuple(int(255 * c) for c in colormaps[_KIND_MAPS[kind % 6]](level)[:3])
 
 
 @contextmanager
@@ -77,12 +85,14 @@ def _growing() -> list:
 
 
 def _blueprint(scene: str | None, phase: str | None, series: str,
-               iterations: int = 0, decisions: bool = False) -> rrb.Blueprint:
+               iterations: int = 0, decisions: bool = False,
+               actions: str = "") -> rrb.Blueprint:
     # Left: the 3D scene over the time series; right: the phase plane's field and, beside
     # it in a view of their own (an overlay mixed the two colour maps), the decisions,
     # each with the axes, the MSS and the episodes; then one small view per iterate.
     left = [rrb.Spatial3DView(origin="/world", name=scene)] if scene is not None else []
-    left.append(rrb.TimeSeriesView(origin=series, name="time series"))
+    left.append(rrb.TimeSeriesView(origin=series, name="time series" + (
+        f" (action: {actions})" if actions else "")))
     right = []
     if phase is not None:
         shared = ["+ /phase/axes/**", "+ /phase/mss", "+ /phase/trajectory/**"]
@@ -190,16 +200,20 @@ def log_axes(recording, root: str, grid: PhaseGrid, names: tuple[str, str],
     strips = [np.array([[-0.5, -0.5], [w + 0.5, -0.5], [w + 0.5, h + 0.5], [-0.5, h + 0.5],
                         [-0.5, -0.5]])]
     points, labels = [], []
+    def text(value, span):  # 3 significant digits of the span: no -0.000642 for 0
+        return f"{0.0 if abs(value) < 1e-3 * span else value:.3g}"
+
+    span = grid.high - grid.low
     for value in np.linspace(grid.low[0], grid.high[0], ticks):  # x: the first component
         col = grid.pixels([[value, grid.low[1]]])[0, 0]
         strips.append(np.array([[col, h + 0.5], [col, h + 0.5 + tick]]))
         points.append([col, h + 0.5 + 3 * tick])
-        labels.append(f"{value:.3g}")
+        labels.append(text(value, span[0]))
     for value in np.linspace(grid.low[1], grid.high[1], ticks):  # y: the second, upwards
         row = grid.pixels([[grid.low[0], value]])[0, 1]
         strips.append(np.array([[-0.5, row], [-0.5 - tick, row]]))
         points.append([-0.5 - 4 * tick, row])
-        labels.append(f"{value:.3g}")
+        labels.append(text(value, span[1]))
     points += [[w / 2, h + 0.5 + 6 * tick], [-0.5 - 4 * tick, -0.5 - 3 * tick]]
     labels += [f"{names[0]} →", f"↑ {names[1]}"]
     recording.log(f"{root}/axes", rr.LineStrips2D(strips, colors=[(90, 90, 90)],
@@ -254,8 +268,10 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
     """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
     artifacts."""
     history = getattr(artifacts, "history", None)
+    names = list(artifacts.env.task.actions)
     blueprint = _blueprint("hill car", "utility U, MSS, episodes", "/episode",
-                           iterations=len(history or ()), decisions=True)
+                           iterations=len(history or ()), decisions=True,
+                           actions=", ".join(f"{i} {n}" for i, n in enumerate(names)))
     with _stream(path, "diva_hill_car", blueprint) as recording:
         _log_hill_car(recording, result, artifacts, grid_shape)
     return Path(path)
@@ -307,10 +323,11 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
         states, colour = episode["states"], _SERIES_RGB[k % 10]
         _trajectory(recording, f"phase/trajectory/{k}", grid.pixels(states), dt, colour)
         _series(recording, f"episode/{k}/position", states[:, 0], dt, f"position {k} (m)",
-                colour)
-        _series(recording, f"episode/{k}/speed", states[:, 1], dt, f"speed {k} (m/s)", colour)
-        _series(recording, f"episode/{k}/action", episode["actions"], dt,
-                f"action {k} ({', '.join(f'{i} {n}' for i, n in enumerate(names))})", colour)
+                _shade(0, k))
+        _series(recording, f"episode/{k}/speed", states[:, 1], dt, f"speed {k} (m/s)",
+                _shade(1, k))
+        _series(recording, f"episode/{k}/action", episode["actions"], dt, f"action {k}",
+                _shade(2, k))
     if artifacts.episodes:
         log_body_poses(recording, model, *poses_from_states(env, artifacts.episodes[0]["states"]),
                        dt)
@@ -329,15 +346,19 @@ def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
     env, ranker = artifacts.env, artifacts.ranker
     bounds = hook(env.task, "state_bounds")
     two_d = ranker is not None and bounds is not None and len(bounds()[0]) == 2
+    from diva.actions import action_table
+
+    action_names, _ = action_table(env)
     blueprint = _blueprint(result["config"]["suite_task"],
-                           "utility, MSS, episodes" if two_d else None, "/episode")
+                           "utility, MSS, episodes" if two_d else None, "/episode",
+                           actions=", ".join(f"{i} {n}" for i, n in enumerate(action_names))
+                           if len(action_names) <= 9 else "")
     with _stream(path, "diva_suite", blueprint) as recording:
         _log_suite(recording, result, artifacts, bounds if two_d else None, grid_shape)
     return Path(path)
 
 
 def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
-    from diva.actions import action_table
     from diva.hooks import hook
 
     env, ranker = artifacts.env, artifacts.ranker
@@ -345,24 +366,23 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
     model = env.physics.model.ptr
     log_model(recording, model)
     names = hook(env.task, "state_names")
-    action_names, _ = action_table(env)
     dt = env.control_timestep()
     episodes = artifacts.episodes[:5]
     for k, episode in enumerate(episodes):
-        states, colour = episode["states"], _SERIES_RGB[k % 10]
+        states = episode["states"]
         for i in range(states.shape[1]):
             name = names[i] if names is not None else f"state_{i}"
-            _series(recording, f"episode/{k}/{name}", states[:, i], dt, f"{name} {k}", colour)
+            _series(recording, f"episode/{k}/{name}", states[:, i], dt, f"{name} {k}",
+                    _shade(i, k))
         actions = episode["actions"]
         if actions.ndim == 2:  # a sampling planner's controls: one series per actuator
             for j in range(actions.shape[1]):
                 name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) or f"u{j}"
                 _series(recording, f"episode/{k}/control/{name}", actions[:, j], dt,
-                        f"{name} {k}", colour)
+                        f"{name} {k}", _shade(states.shape[1] + j, k))
         else:
-            _series(recording, f"episode/{k}/action", actions, dt,
-                    f"action {k} ({', '.join(f'{i}: {n}' for i, n in enumerate(action_names))})",
-                    colour)
+            _series(recording, f"episode/{k}/action", actions, dt, f"action {k}",
+                    _shade(states.shape[1], k))
     if episodes and hook(env.task, "set_state") is not None:
         log_body_poses(recording, model, *poses_from_states(env, episodes[0]["states"]), dt)
     if bounds is not None:  # a 2-D state: the utility field
