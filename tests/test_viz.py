@@ -253,3 +253,23 @@ def test_phase_views_have_axes_and_the_decisions_their_own_view():
     grid = PhaseGrid([-1.2, -2.0], [0.5, 2.0], shape=(5, 9))
     # Tick positions land on the image's columns and rows at the bounds.
     np.testing.assert_allclose(grid.pixels([[-1.2, 2.0], [0.5, -2.0]]), [[0, 0], [8, 4]])
+
+
+def test_the_significance_key_appears_only_where_sarsa_ran(tmp_path, monkeypatch):
+    from diva.study.report import sweep_statistics
+
+    legends = []
+
+    def keep(fig, path):
+        legends.append([t.get_text() for t in fig.axes[0].get_legend().get_texts()])
+        return path
+
+    monkeypatch.setattr(figures, "_save", keep)
+    rows = [{"method": m, "friction": f, "seed": i, "success": True, "steps": 100 + i}
+            for m in ("diva", "sarsa") for f in (0.0, 0.01) for i in range(3)]
+    figures.friction_sweep(sweep_statistics(rows), tmp_path / "a.png")
+    figures.friction_sweep(sweep_statistics([r for r in rows if r["method"] == "diva"]),
+                           tmp_path / "b.png")
+    with_sarsa, without = legends
+    assert any("differs from SARSA" in t for t in with_sarsa)
+    assert not any("differs from SARSA" in t for t in without)

@@ -50,8 +50,9 @@ def friction_sweep(stats: dict, path, time_limit: int = 1000,
             ax.plot(f, median, marker="s", ms=4, ls="--", color=colour, label=label)
             if len(set(series["runs"])) > 1:
                 _mark_runs(ax, f, median, series["runs"], most, colour)
-    ax.plot([], [], ls="none", marker="*", ms=11, color="white", markeredgecolor="black",
-            label="differs from SARSA(λ), p < 0.05")
+    if "sarsa" in stats:  # the star's key only where SARSA(λ) ran to compare with
+        ax.plot([], [], ls="none", marker="*", ms=11, color="white", markeredgecolor="black",
+                label="differs from SARSA(λ), p < 0.05")
     ax.axhline(time_limit, color="grey", linestyle=":", linewidth=1)
     ax.text(0.99, time_limit, "time limit (failure) ", va="bottom", ha="right", fontsize=8,
             color="grey", transform=ax.get_yaxis_transform())
