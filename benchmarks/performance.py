@@ -117,7 +117,7 @@ def kernel_timing(states: int = 6000, pairs: int = 5000) -> dict:
 
 
 def sweep_jobs() -> tuple[list[tuple[str, float]], str, str]:
-    from diva.study.sweep import Job, run_job
+    from diva.study.runs.jobs import Job, run_job
 
     rows = []
     for method in ("diva", "diva-mf", "diva-iter", "sarsa"):

@@ -20,12 +20,13 @@ PACKAGES = ("diva", "diva.tasks", "diva.viz", "diva.baselines", "diva.study")
 
 
 def api_modules() -> list[str]:
-    """Every module the reference documents: the packages and the modules in them."""
+    """Every module the reference documents: the packages and every module and subpackage
+    in them (``diva.cli``, ``diva.study.runs``, ...), private ones (``_name``) aside."""
     names = set(PACKAGES)
     for package in PACKAGES:
         module = importlib.import_module(package)
-        names |= {m.name for m in pkgutil.iter_modules(module.__path__, package + ".")
-                  if not m.ispkg and not m.name.rsplit(".", 1)[-1].startswith("_")}
+        names |= {m.name for m in pkgutil.walk_packages(module.__path__, package + ".")
+                  if not any(part.startswith("_") for part in m.name.split("."))}
     return sorted(names)
 
 

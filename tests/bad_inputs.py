@@ -72,7 +72,7 @@ _ROW = {"config_hash": "0123456789abcdef", "seed": 0, "sweep": "friction", "meth
 def our_store(path: Path, rows: int = 1, sql: str = "", **change) -> Path:
     """A store of ours (made by `ResultStore`) holding `rows` runs, each `_ROW` with
     `change` applied, then `sql` run on it."""
-    from diva.study.store import ResultStore
+    from diva.study.runs.store import ResultStore
 
     ResultStore(path).close()
     connection = sqlite3.connect(path)

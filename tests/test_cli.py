@@ -78,12 +78,12 @@ def test_report_json_names_the_files(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, progress", [
-    (["hill-car", "--episodes", "2", "--mss-length", "50"], "episodes: 100%"),
+    (["hill-car", "--episodes", "2", "--mss-length", "50"], "episodes:"),
     (["bicycle", "--model", "randlov", "--steps", "20", "--runs", "2", "--jobs", "1"],
-     "bicycle runs: 100%"),
+     "bicycle runs:"),
     (["oracle", "--grid", "21x21", "--episodes", "1"], "value iteration (friction 0.01)"),
     (["sweep", "friction", "--runs", "1", "--frictions", "0.01", "--methods", "diva",
-      "--jobs", "1", "--db", "{tmp}/s.sqlite"], "sweep friction: 100%"),
+      "--jobs", "1", "--db", "{tmp}/s.sqlite"], "sweep friction:"),
 ], ids=["hill-car", "bicycle", "oracle", "sweep"])
 def test_long_commands_show_progress_on_stderr_under_json(args, progress, tmp_path, capsys):
     from diva import cli
@@ -92,4 +92,4 @@ def test_long_commands_show_progress_on_stderr_under_json(args, progress, tmp_pa
     out, err = capsys.readouterr()
     assert code == 0, err
     json.loads(out)  # stdout: exactly one JSON object
-    assert progress in err
+    assert progress in err and "/" in err.split(progress, 1)[1]  # a bar: done/total

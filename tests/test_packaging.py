@@ -40,7 +40,7 @@ def run_from_wheel(wheel, code, cwd):
 def test_wheel_holds_every_module_and_the_models(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     modules = source_modules()
-    assert "diva/baselines/sarsa.py" in modules and "diva/study/sweep.py" in modules
+    assert "diva/baselines/sarsa.py" in modules and "diva/study/runs/sweep.py" in modules
     assert [m for m in modules if m not in names] == []
     for expected in ("diva/models/hill_car.xml", "diva/models/bicycle.xml",
                      "diva/models/README.md"):

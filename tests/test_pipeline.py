@@ -12,9 +12,9 @@ from diva.iteration import Run
 from diva.study import pipeline
 from diva.study.bicycle import BicycleConfig, default_variant
 from diva.study.hill_car import HillCarConfig
-from diva.study.reproduce import FULL, bicycle_jobs
+from diva.study.runs.reproduce import FULL, bicycle_jobs
+from diva.study.runs.store import ResultStore
 from diva.study.sections import Iteration, Planning, Ranking, preset, sections
-from diva.study.store import ResultStore
 from diva.study.suite import SuiteConfig
 
 DOCS_STORE = Path(__file__).parent.parent / "docs" / "results.sqlite"

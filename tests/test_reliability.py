@@ -83,7 +83,7 @@ def test_a_stray_wal_beside_a_good_store_is_refused_and_nothing_changes(tmp_path
 
 
 def test_a_store_and_its_wal_left_by_a_killed_writer_are_recovered(tmp_path):
-    from diva.study.store import ResultStore
+    from diva.study.runs.store import ResultStore
 
     db = our_store(tmp_path / "runs.sqlite", rows=2)
     writer = sqlite3.connect(db)  # a writer that dies with its rows only in the -wal
@@ -107,7 +107,7 @@ def test_a_store_and_its_wal_left_by_a_killed_writer_are_recovered(tmp_path):
 def test_report_reads_a_committed_database_without_leaving_files(tmp_path):
     db = Path(__file__).parent.parent / "docs" / "results.sqlite"
     before = db.read_bytes()
-    from diva.study.store import ResultStore
+    from diva.study.runs.store import ResultStore
 
     store = ResultStore(db, readonly=True)
     assert len(store.rows()) > 0
@@ -117,7 +117,7 @@ def test_report_reads_a_committed_database_without_leaving_files(tmp_path):
 
 
 def test_our_database_is_marked(tmp_path):
-    from diva.study.store import APPLICATION_ID, ResultStore
+    from diva.study.runs.store import APPLICATION_ID, ResultStore
 
     store = ResultStore(tmp_path / "runs.sqlite")
     assert store.connection.execute("PRAGMA application_id").fetchone()[0] == APPLICATION_ID
@@ -150,14 +150,15 @@ def test_fast_ranker_file_is_validated(tmp_path):
 
 _SLOW_SWEEP = textwrap.dedent("""
     import sys, time
-    import diva.study.sweep as sweep
+    import diva.study.runs.jobs as jobs
+    import diva.study.runs.sweep as sweep
     def slow(job):
         time.sleep(0.05)
         return {"steps": 100 + job.seed, "success": True, "transitions": 1, "learn_s": 0.0,
                 "evaluate_s": 0.0, "wall_s": 0.0}
-    sweep.run_job = slow
-    jobs = sweep.friction_jobs([0.0, 0.01], ["diva", "sarsa"], 15)
-    sweep.run_sweep(jobs, db=sys.argv[1], n_jobs=1)
+    jobs.run_job = slow
+    todo = jobs.friction_jobs([0.0, 0.01], ["diva", "sarsa"], 15)
+    sweep.run_sweep(todo, db=sys.argv[1], n_jobs=1)
 """)
 
 
@@ -241,7 +242,7 @@ def _without_root_override() -> list[str]:
 def test_read_only_folder_and_database_are_refused_before_work(tmp_path):
     folder = tmp_path / "ro"
     folder.mkdir()
-    from diva.study.store import ResultStore
+    from diva.study.runs.store import ResultStore
 
     ResultStore(folder / "runs.sqlite").close()
     (folder / "runs.sqlite").chmod(0o444)
@@ -263,7 +264,7 @@ def test_read_only_folder_and_database_are_refused_before_work(tmp_path):
 
 _RAY_SWEEP = textwrap.dedent("""
     import json, os, sys, time
-    import diva.study.sweep as sweep
+    import diva.study.runs.backends as backends
 
     class Slow:  # defined here, so that Ray ships it by value to its workers
         def __init__(self, seed):
@@ -304,11 +305,11 @@ _RAY_SWEEP = textwrap.dedent("""
                         found.append(fields[1].rsplit(":", 1)[0])
         return found
 
-    stream = sweep._ray([Slow(0), Slow(1)], None, 1)
+    stream = backends._ray([Slow(0), Slow(1)], None, 1)
     next(stream)  # one job done: the instance is up, its workers started
     import ray
     gcs = ray.get_runtime_context().gcs_address
-    sweep.check_reachable(gcs)  # a live GCS passes the address check
+    backends.check_reachable(gcs)  # a live GCS passes the address check
     print(json.dumps(listening(os.getpid())))
     list(stream)
 """)
@@ -328,7 +329,7 @@ def test_a_local_ray_sweep_listens_on_loopback_only():
 
 
 def test_an_address_where_no_ray_server_answers_is_refused_quickly():
-    from diva.study.sweep import check_reachable
+    from diva.study.runs.backends import check_reachable
 
     with http_server() as address:
         start = time.perf_counter()

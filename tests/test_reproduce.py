@@ -5,7 +5,7 @@ import json
 import pytest
 
 from diva import cli
-from diva.study.reproduce import BICYCLE_ROWS, QUICK, BicycleJob, bicycle_jobs
+from diva.study.runs.reproduce import BICYCLE_ROWS, QUICK, BicycleJob, bicycle_jobs
 
 
 def _reproduce(capsys, out, *extra):

@@ -3,10 +3,11 @@ import sqlite3
 
 import pytest
 
-import diva.study.sweep as sweep
-from diva.study.report import write_report
-from diva.study.store import ResultStore
-from diva.study.sweep import Job, friction_jobs, parse_frictions, parse_methods
+import diva.study.runs.jobs as jobs
+import diva.study.runs.sweep as sweep
+from diva.study.runs.jobs import Job, friction_jobs, parse_frictions, parse_methods
+from diva.study.runs.report import write_report
+from diva.study.runs.store import ResultStore
 
 
 def fake_run_job(job):
@@ -23,7 +24,7 @@ def fake_run_job(job):
 def fake(monkeypatch):
     fake_run_job.calls = []
     fake_run_job.fail_on = None
-    monkeypatch.setattr(sweep, "run_job", fake_run_job)
+    monkeypatch.setattr(jobs, "run_job", fake_run_job)
     return fake_run_job
 
 
@@ -48,17 +49,17 @@ def test_config_hash_separates_configurations_not_seeds():
 
 def test_diva_iter_jobs_are_their_own_configuration():
     iterated = Job("diva-iter", 0.01, 0).config()
-    assert iterated["iterations"] == sweep.ITERATIONS and iterated["method"] == "diva-iter"
+    assert iterated["iterations"] == jobs.ITERATIONS and iterated["method"] == "diva-iter"
     plain = Job("diva", 0.01, 0).config()
     # The rank-iteration fields stay out of plain DIVA's configuration: the hashes of
     # runs stored before rank iteration existed are unchanged.
     assert "iterations" not in plain and "holdout" not in plain
     assert Job("diva-iter", 0.01, 0).config_hash() != Job("diva", 0.01, 0).config_hash()
-    assert sweep.hill_car_config(Job("diva-iter", 0.01, 7)).method == "diva"
+    assert jobs.hill_car_config(Job("diva-iter", 0.01, 7)).method == "diva"
 
 
 def test_a_diva_iter_job_reports_its_transitions_and_iterations(monkeypatch):
-    monkeypatch.setattr(sweep, "ITERATIONS", 1)
+    monkeypatch.setattr(jobs, "ITERATIONS", 1)
     from diva.study import hill_car
 
     original = hill_car.HillCarConfig
@@ -67,7 +68,7 @@ def test_a_diva_iter_job_reports_its_transitions_and_iterations(monkeypatch):
         return original(**kwargs, iteration_runs=2, holdout=1, mss_length=300, n_pairs=300)
 
     monkeypatch.setattr(hill_car, "HillCarConfig", small)
-    metrics = sweep.run_job(Job("diva-iter", 0.01, 2))
+    metrics = jobs.run_job(Job("diva-iter", 0.01, 2))
     assert [h["iteration"] for h in metrics["iterations"]][:1] == [0]
     assert metrics["transitions"] == metrics["iterations"][-1]["transitions"] > 299
 

@@ -126,7 +126,7 @@ def test_bicycle_recording_replays_the_bodies(tmp_path):
 
 
 def test_friction_sweep_figure_data_and_png(tmp_path):
-    from diva.study.report import significant_frictions, sweep_statistics
+    from diva.study.runs.report import significant_frictions, sweep_statistics
 
     rng = np.random.default_rng(0)
     rows = [{"method": m, "friction": f, "seed": i, "success": True,
@@ -256,7 +256,7 @@ def test_phase_views_have_axes_and_the_decisions_their_own_view():
 
 
 def test_the_significance_key_appears_only_where_sarsa_ran(tmp_path, monkeypatch):
-    from diva.study.report import sweep_statistics
+    from diva.study.runs.report import sweep_statistics
 
     legends = []
 

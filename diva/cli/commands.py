@@ -160,7 +160,8 @@ def _print_suite(result: dict, config) -> None:
 
 def sweep(args) -> int:
     """`diva sweep`: the resumable friction sweep into the store."""
-    from diva.study.sweep import friction_jobs, parse_frictions, parse_methods, run_sweep
+    from diva.study.runs.jobs import friction_jobs, parse_frictions, parse_methods
+    from diva.study.runs.sweep import run_sweep
 
     _check_backend(args)
     jobs = friction_jobs(parse_frictions(args.frictions), parse_methods(args.methods),
@@ -188,7 +189,7 @@ def _check_backend(args) -> None:
 
 def reproduce(args) -> int:
     """`diva reproduce`: every experiment behind the docs, then the pages."""
-    from diva.study.reproduce import reproduce
+    from diva.study.runs.reproduce import reproduce
 
     _check_backend(args)
     result = reproduce(args.out, args.db, quick=args.quick, n_jobs=args.jobs,
@@ -229,7 +230,7 @@ def oracle(args) -> int:
 
 def report(args) -> int:
     """`diva report`: Fig. 2 and its tables from the store."""
-    from diva.study.report import write_report
+    from diva.study.runs.report import write_report
 
     check_output_folder("--out", args.out)
     result: dict = {"out": str(args.out)}

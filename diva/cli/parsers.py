@@ -106,6 +106,8 @@ def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = 
 
 
 def bicycle_bases() -> dict:
+    """The base settings `diva bicycle` starts from: each model's DIVA variant and the
+    paper's recipe (its flags override one field of the chosen one)."""
     from diva.study.bicycle import BicycleConfig, default_variant
 
     return {"mujoco": default_variant("mujoco"), "randlov": default_variant("randlov"),

@@ -9,7 +9,8 @@
   starts); `bicycle`, rider-and-bicycle balancing on the MuJoCo model or Randløv's
   equations; `suite`, any dm_control suite task or user environment, scored by its own
   episode return beside the yardsticks;
-- `sweep` and `report`: the resumable friction sweep (Fig. 2) and its tables;
+- `runs`: the run layer (jobs, the SQLite store, the local and Ray backends, the
+  resumable sweep, `report` for Fig. 2 and its tables, `reproduce` for every page);
 - `fig1`: the hill-car fields and policies (Fig. 1);
 - `oracle`: the hill car's optimum by value iteration.
 

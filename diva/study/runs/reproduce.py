@@ -21,15 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from diva.checks import check_output_folder
-from diva.study.store import ResultStore
-from diva.study.sweep import (
-    METHODS,
-    check_reachable,
-    config_hash,
-    friction_jobs,
-    parse_frictions,
-    run_sweep,
-)
+from diva.study.runs.backends import check_reachable
+from diva.study.runs.jobs import METHODS, config_hash, friction_jobs, parse_frictions
+from diva.study.runs.store import ResultStore
+from diva.study.runs.sweep import run_sweep
 
 BICYCLE_SWEEP = "bicycle"  # the store's sweep name of the bicycle table's runs
 
@@ -71,7 +66,7 @@ QUICK = Protocol("quick", (0.0, 0.02), runs=1, sarsa_episodes=10, oracle_grid=(6
 @dataclasses.dataclass(frozen=True)
 class BicycleJob:
     """One bicycle run of the table: a row (model, recipe, method), a seed, a step limit.
-    Quacks like `diva.study.sweep.Job` for the store (`friction` is 0: no hill car)."""
+    Quacks like `diva.study.runs.jobs.Job` for the store (`friction` is 0: no hill car)."""
 
     model: str
     recipe: str  # "paper" (BicycleConfig()) or "diva" (default_variant(model))
@@ -155,7 +150,7 @@ def reproduce(out="docs", db=None, quick: bool = False, n_jobs: int = -1,
     """Runs every part into `out` (the store: `db`, default ``out/results.sqlite``);
     returns the wall time of each part and the files written."""
     from diva.study.fig1 import hill_car_figure
-    from diva.study.report import write_report
+    from diva.study.runs.report import write_report
 
     protocol = QUICK if quick else FULL
     out = check_output_folder("--out", out)  # the text itself: '' is no folder, Path('') is

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.stats import mannwhitneyu
 
 from diva.errors import InvalidInputError
-from diva.study.store import DEFAULT_DB, ResultStore
+from diva.study.runs.store import DEFAULT_DB, ResultStore
 
 
 def series_label(row: dict) -> str:

@@ -1,0 +1,178 @@
+"""The friction sweep's jobs (the paper's Fig. 2): one job is one independent run.
+
+A job is ``(method, friction, seed)``: learn (DIVA: a utility from the one MSS, sampled pairs
+seeded by `seed`; model-free DIVA: plus a Qutility; SARSA: a training budget of episodes)
+and evaluate one episode from the valley start seeded by `seed`. Its configuration is
+hashed (`config_hash`) to key its row in the store. Any object with
+``method/friction/seed/config/config_hash/run()`` is a job (the bicycle table's are in
+`diva.study.runs.reproduce`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from collections.abc import Iterable
+
+from diva.checks import check_int
+from diva.errors import InvalidInputError
+from diva.study import MAX_JOBS, MAX_RUNS
+from diva.study import METHODS as DIVA_METHODS
+
+METHODS = (*DIVA_METHODS, "diva-iter", "sarsa")
+
+
+ITERATIONS = 3  # diva-iter: at most this many rank policy iterations (docs/rank_iteration.md)
+
+
+def config_hash(config: dict) -> str:
+    """The first 16 hex digits of the SHA-256 of a run's configuration (sorted JSON)."""
+    text = json.dumps(config, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One run of a sweep."""
+
+    method: str
+    friction: float
+    seed: int
+    sarsa_episodes: int = 100
+
+    def config(self) -> dict:
+        """The full configuration of the run, without its seed."""
+        from diva.baselines import SarsaConfig
+
+        if self.method == "sarsa":
+            params = dataclasses.asdict(SarsaConfig(episodes=self.sarsa_episodes))
+        else:
+            params = dataclasses.asdict(hill_car_config(self))
+            params.pop("seed")
+            if self.method != "diva-iter":
+                # Configurations from before rank iteration existed keep their hashes.
+                for name in ("iterations", "iteration_runs", "holdout"):
+                    params.pop(name)
+                # So do those from before the ranker could be chosen (exact, the only one
+                # then; checked: stored runs and reruns agree).
+                if params["ranker"] == "exact":
+                    params.pop("ranker")
+        # The job's method last: diva-iter runs HillCarConfig's method "diva".
+        return {"task": "hill_car/reach_top", **params, "method": self.method,
+                "friction": self.friction}
+
+    def config_hash(self) -> str:
+        """The store's key, with the seed (`config_hash` of `config`)."""
+        return config_hash(self.config())
+
+    def run(self) -> dict:
+        """Runs the job (`run_job`). Any job with `method`, `friction`, `seed`, `config`,
+        `config_hash` and `run` can go through `run_sweep` and the store."""
+        return run_job(self)
+
+
+MAX_POINTS = 10_000  # frictions of one sweep
+
+
+def parse_frictions(spec: str) -> list[float]:
+    """``"a:b:step"`` (b included) or ``"f1,f2,..."`` -> frictions in [0, 0.05] (``-0``
+    read as 0; the number of points bounded before any list is built)."""
+    bad = InvalidInputError(
+        f"frictions must be 'start:stop:step' or a comma list of numbers, got {spec!r}")
+    try:
+        parts = [float(x) for x in spec.split(":")] if ":" in spec else None
+        values = None if parts else [float(x) for x in spec.split(",") if x.strip()]
+    except ValueError:
+        raise bad from None
+    if parts is not None:
+        if len(parts) != 3 or not all(math.isfinite(x) for x in parts):
+            raise bad
+        start, stop, step = parts
+        if not step > 0 or stop < start:
+            raise InvalidInputError(f"frictions {spec!r}: need step > 0 and stop >= start")
+        for value in (start, stop):
+            if not 0.0 <= value <= 0.05:
+                raise InvalidInputError(f"frictions must be in [0, 0.05], got {spec!r}")
+        count = math.floor((stop - start) / step + 1e-9) + 1
+        if count > MAX_POINTS:
+            raise InvalidInputError(f"frictions {spec!r} is {count:,} points, more than the "
+                                    f"{MAX_POINTS:,} allowed")
+        values = [round(start + k * step, 10) for k in range(count)]
+    if not values or len(values) > MAX_POINTS:
+        raise InvalidInputError(f"frictions must be 1 to {MAX_POINTS:,} numbers, got {spec!r}")
+    if any(not (0.0 <= v <= 0.05) for v in values):
+        raise InvalidInputError(f"frictions must be in [0, 0.05], got {spec!r} -> {values}")
+    # -0.0 + 0.0 is 0.0: one friction, one configuration hash.
+    return sorted({v + 0.0 for v in values})
+
+
+def parse_methods(spec: str) -> list[str]:
+    """A comma list of methods (diva, diva-mf, diva-iter, sarsa) -> the list, each once
+    (a repeat names the same runs, as a repeated friction does); raises on unknown ones."""
+    methods = [m.strip() for m in spec.split(",") if m.strip()]
+    bad = [m for m in methods if m not in METHODS]
+    if not methods or bad:
+        raise InvalidInputError(f"methods must be a comma list of {METHODS}, got {spec!r}")
+    return list(dict.fromkeys(methods))
+
+
+def friction_jobs(frictions: Iterable[float], methods: Iterable[str], runs: int,
+                  sarsa_episodes: int = 100) -> list[Job]:
+    """Every (friction, method, seed) job, seeds 0 .. runs - 1; the total is bounded
+    (`MAX_JOBS`) before any job is built."""
+    runs = check_int("runs", runs, 1, MAX_RUNS)
+    sarsa_episodes = check_int("sarsa episodes", sarsa_episodes, 1, MAX_RUNS)
+    frictions, methods = list(frictions), list(methods)
+    total = len(frictions) * len(methods) * runs
+    if total > MAX_JOBS:
+        raise InvalidInputError(f"{len(frictions)} frictions x {len(methods)} methods x {runs} "
+                                f"runs is {total:,} jobs, more than the {MAX_JOBS:,} allowed")
+    return [Job(method, friction, seed, sarsa_episodes)
+            for friction in frictions for method in methods for seed in range(runs)]
+
+
+def hill_car_config(job: Job):
+    """The `HillCarConfig` of a DIVA job (``diva-iter``: model-based DIVA with up to
+    `ITERATIONS` rank policy iterations), one evaluation episode from its seed."""
+    from diva.study.hill_car import HillCarConfig
+
+    if job.method == "diva-iter":
+        return HillCarConfig(friction=job.friction, method="diva", iterations=ITERATIONS,
+                             episodes=1, seed=job.seed)
+    return HillCarConfig(friction=job.friction, method=job.method, episodes=1,
+                         seed=job.seed)
+
+
+def run_job(job: Job) -> dict:
+    """Runs one job; returns its metrics (JSON-ready)."""
+    from diva import tasks
+    from diva.baselines import SarsaConfig, SarsaLambda
+    from diva.evaluation import evaluate
+    from diva.study.hill_car import run_hill_car
+
+    start = time.perf_counter()
+    if job.method == "sarsa":
+        env = tasks.load("hill_car", "reach_top", {"friction": job.friction})
+        learner = SarsaLambda(env, SarsaConfig(episodes=job.sarsa_episodes), seed=job.seed)
+        learner.train()
+        learned = time.perf_counter()
+        (episode,) = evaluate(env, learner.policy, episodes=1, seed=job.seed)
+        metrics = {"steps": episode["steps"], "success": episode["success"],
+                   "transitions": learner.transitions,
+                   "learning_curve": learner.learning_curve}
+    else:
+        result = run_hill_car(hill_car_config(job))
+        learned = start + result["timings"]["learn_s"]
+        (episode,) = result["episodes"]
+        metrics = {"steps": episode["steps"], "success": episode["success"],
+                   "transitions": result["transitions"]}
+        if "iterations" in result:
+            metrics["iterations"] = result["iterations"]
+            metrics["selected_iteration"] = result["selected_iteration"]
+    end = time.perf_counter()
+    metrics.update(learn_s=learned - start, evaluate_s=end - learned, wall_s=end - start)
+    return metrics
+
