@@ -245,13 +245,17 @@ def test_read_only_folder_and_database_are_refused_before_work(tmp_path):
     from diva.study.runs.store import ResultStore
 
     ResultStore(folder / "runs.sqlite").close()
+    ResultStore(folder / "unreadable.sqlite").close()
     (folder / "runs.sqlite").chmod(0o444)
+    (folder / "unreadable.sqlite").chmod(0o000)
     folder.chmod(0o555)
     prefix = _without_root_override()
     try:
         for args, message in ((["hill-car", "--rrd", str(folder / "x.rrd")], "cannot write"),
                               (["sweep", "friction", "--db", str(folder / "runs.sqlite")],
-                               "not writable")):
+                               "not writable"),
+                              (["report", "--db", str(folder / "unreadable.sqlite"), "--out",
+                                str(tmp_path / "r")], "cannot be read")):
             start = time.perf_counter()
             done = subprocess.run([*prefix, sys.executable, "-m", "diva.cli", *args],
                                   capture_output=True, text=True, timeout=120)

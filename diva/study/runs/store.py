@@ -109,8 +109,11 @@ def check_database_path(path, readonly: bool) -> Path:
         if readonly:
             raise InvalidInputError(f"{where} is an empty file, not a results database")
         return target
-    with open(target, "rb") as file:
-        head = file.read(100)
+    try:
+        with open(target, "rb") as file:
+            head = file.read(100)
+    except OSError as error:
+        raise InvalidInputError(f"{where} cannot be read ({error.strerror})") from None
     if not head.startswith(_SQLITE_MAGIC):
         raise InvalidInputError(f"{where} is not an SQLite database")
     page_size = int.from_bytes(head[16:18], "big")
@@ -168,7 +171,10 @@ def inspect(path: Path, readonly: bool) -> _Snapshot | None:
     if not path.exists() or path.stat().st_size == 0:
         return None
     where = f"--db {str(path)!r}"
-    snapshot = _Snapshot(path)
+    try:
+        snapshot = _Snapshot(path)
+    except sqlite3.DatabaseError as error:
+        raise InvalidInputError(f"{where} cannot be opened ({error})") from None
     try:
         connection = snapshot.connection
         try:
