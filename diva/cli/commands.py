@@ -19,8 +19,7 @@ def _run_hill_car(config: HillCarConfig, args) -> int:
     if args.rrd is not None:
         check_output_file("--rrd", args.rrd)
     start = time.perf_counter()
-    print(f"diva: hill car, friction {config.friction}, {config.episodes} episodes ...",
-          file=sys.stderr)
+    echo(f"hill car, friction {config.friction}, {config.episodes} episodes ...")
     result, artifacts = hill_car_run(config, progress=True,
                                      record=args.rrd is not None)
     result["timings"]["wall_s"] = time.perf_counter() - start
@@ -84,8 +83,7 @@ def bicycle(args) -> int:
         if config.method != "diva":
             raise InvalidInputError("--rrd records model-based bicycle runs only (--method diva)")
         check_output_file("--rrd", args.rrd)
-    print(f"diva: bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} "
-          "steps ...", file=sys.stderr)
+    echo(f"bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} steps ...")
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
                       progress=True)
     result["config"]["recipe"] = args.recipe
@@ -131,8 +129,7 @@ def suite(args) -> int:
     if args.rrd is not None:
         check_output_file("--rrd", args.rrd)
     env = make_suite_env(config)  # a task without a known goal is refused here, before work
-    print(f"diva: suite {config.name}, {config.method}, {config.episodes} "
-          "episodes ...", file=sys.stderr)
+    echo(f"suite {config.name}, {config.method}, {config.episodes} episodes ...")
     result, artifacts = suite_run(config, progress=True, record=args.rrd is not None,
                                   env=env)
     emit(result, args, lambda result: _print_suite(result, config))
@@ -243,8 +240,7 @@ def report(args) -> int:
     if args.figures:
         from diva.study.fig1 import hill_car_figure
 
-        print("diva: report: recomputing Fig. 1 (friction 0.01, about 15 s) ...",
-              file=sys.stderr)
+        echo("report: recomputing Fig. 1 (friction 0.01, about 15 s) ...")
         result["fig1"] = str(hill_car_figure(args.out))
         if not args.json:
             print(f"wrote {result['fig1']}")
