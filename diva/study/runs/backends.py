@@ -80,11 +80,15 @@ _RAY_CLUSTER_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 def _init_local_ray(ray, n_jobs: int) -> None:
     """Starts a local Ray instance listening on loopback only, without its dashboard."""
-    from ray._private import ray_constants
-
-    previous = os.environ.get(_RAY_CLUSTER_SWITCH), ray_constants.ENABLE_RAY_CLUSTER
+    try:  # the switch as Ray read it at import (2.60-2.61); the address check below holds
+        from ray._private import ray_constants  # whether or not a later Ray keeps it
+    except ImportError:
+        ray_constants = None
+    previous = (os.environ.get(_RAY_CLUSTER_SWITCH),
+                getattr(ray_constants, "ENABLE_RAY_CLUSTER", None))
     os.environ[_RAY_CLUSTER_SWITCH] = "0"
-    ray_constants.ENABLE_RAY_CLUSTER = False  # read when the node address is chosen
+    if previous[1] is not None:
+        ray_constants.ENABLE_RAY_CLUSTER = False  # read when the node address is chosen
     try:
         ray.init(num_cpus=None if n_jobs < 1 else n_jobs, include_dashboard=False,
                  log_to_driver=False)
@@ -93,7 +97,8 @@ def _init_local_ray(ray, n_jobs: int) -> None:
             os.environ.pop(_RAY_CLUSTER_SWITCH)
         else:
             os.environ[_RAY_CLUSTER_SWITCH] = previous[0]
-        ray_constants.ENABLE_RAY_CLUSTER = previous[1]
+        if previous[1] is not None:
+            ray_constants.ENABLE_RAY_CLUSTER = previous[1]
     node = ray.util.get_node_ip_address()
     if node not in ("127.0.0.1", "::1"):
         ray.shutdown()
