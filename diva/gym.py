@@ -25,10 +25,10 @@ except ImportError as error:  # pragma: no cover - the message is the point
         from error
 
 from diva import tasks
-from diva.checks import check_int, check_real
+from diva.checks import check_int
 from diva.errors import InvalidInputError
 from diva.tasks.bicycle import FALL_TILT
-from diva.tasks.randlov import HANDLEBAR_LIMIT, MAX_NOISE, RandlovBicycle
+from diva.tasks.randlov import HANDLEBAR_LIMIT, RandlovBicycle
 
 MAX_EPISODE_STEPS = 10_000_000  # steps of 0.01 s before truncation (28 simulated hours)
 
@@ -60,12 +60,12 @@ class RandlovBicycleEnv(gymnasium.Env):
                 f"diva/RandlovBicycle-v0 renders nothing (render_modes: none), got "
                 f"render_mode={render_mode!r}; render diva/Bicycle-v0, the MuJoCo bicycle")
         self.render_mode = render_mode
-        self.noise = check_real("noise (m)", noise, 0.0, MAX_NOISE)
         self.max_steps = check_int("max_steps", max_steps, 1, MAX_EPISODE_STEPS)
         self.action_space = spaces.Discrete(5)
         high = np.array([HANDLEBAR_LIMIT, np.pi / 2, np.inf, np.inf])
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
-        self._bicycle = RandlovBicycle(noise=noise)
+        self._bicycle = RandlovBicycle(noise=noise)  # which checks the noise
+        self.noise = self._bicycle.noise
         self._steps = 0
 
     def reset(self, *, seed=None, options=None):

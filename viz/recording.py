@@ -86,13 +86,15 @@ def _growing() -> list:
 
 def _blueprint(scene: str | None, phase: str | None, series: str,
                iterations: int = 0, decisions: bool = False,
-               actions: str = "") -> rrb.Blueprint:
+               actions: tuple[str, ...] = ()) -> rrb.Blueprint:
     # Left: the 3D scene over the time series; right: the phase plane's field and, beside
     # it in a view of their own (an overlay mixed the two colour maps), the decisions,
     # each with the axes, the MSS and the episodes; then one small view per iterate.
     left = [rrb.Spatial3DView(origin="/world", name=scene)] if scene is not None else []
+    # The actions' names in the title (up to 9), not in every episode's legend entry.
+    named = ", ".join(f"{i} {n}" for i, n in enumerate(actions))
     left.append(rrb.TimeSeriesView(origin=series, name="time series" + (
-        f" (action: {actions})" if actions else "")))
+        f" (action: {named})" if 0 < len(actions) <= 9 else "")))
     right = []
     if phase is not None:
         shared = ["+ /phase/axes/**", "+ /phase/mss", "+ /phase/trajectory/**"]
@@ -200,6 +202,7 @@ def log_axes(recording, root: str, grid: PhaseGrid, names: tuple[str, str],
     strips = [np.array([[-0.5, -0.5], [w + 0.5, -0.5], [w + 0.5, h + 0.5], [-0.5, h + 0.5],
                         [-0.5, -0.5]])]
     points, labels = [], []
+
     def text(value, span):  # 3 significant digits of the span: no -0.000642 for 0
         return f"{0.0 if abs(value) < 1e-3 * span else value:.3g}"
 
@@ -268,10 +271,9 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
     """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
     artifacts."""
     history = getattr(artifacts, "history", None)
-    names = list(artifacts.env.task.actions)
     blueprint = _blueprint("hill car", "utility U, MSS, episodes", "/episode",
                            iterations=len(history or ()), decisions=True,
-                           actions=", ".join(f"{i} {n}" for i, n in enumerate(names)))
+                           actions=tuple(artifacts.env.task.actions))
     with _stream(path, "diva_hill_car", blueprint) as recording:
         _log_hill_car(recording, result, artifacts, grid_shape)
     return Path(path)
@@ -351,8 +353,7 @@ def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
     action_names, _ = action_table(env)
     blueprint = _blueprint(result["config"]["suite_task"],
                            "utility, MSS, episodes" if two_d else None, "/episode",
-                           actions=", ".join(f"{i} {n}" for i, n in enumerate(action_names))
-                           if len(action_names) <= 9 else "")
+                           actions=action_names)
     with _stream(path, "diva_suite", blueprint) as recording:
         _log_suite(recording, result, artifacts, bounds if two_d else None, grid_shape)
     return Path(path)

@@ -71,7 +71,7 @@ def _n_jobs(text: str) -> int:
     return value
 
 
-def int_at_least(minimum: int, maximum: int | None = None):
+def _int_at_least(minimum: int, maximum: int | None = None):
     """An argparse type: an integer >= `minimum` (and <= `maximum`)."""
     def parse(text: str) -> int:
         try:
@@ -85,10 +85,9 @@ def int_at_least(minimum: int, maximum: int | None = None):
     return parse
 
 
-_positive_int = int_at_least(1)
 
 
-_SEED = int_at_least(0, 2**31 - 1 - 100_000)  # seed + runs stays a valid seed
+_SEED = _int_at_least(0, 2**31 - 1 - 100_000)  # seed + runs stays a valid seed
 
 
 def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = None) -> None:
@@ -147,7 +146,7 @@ def _add_config_flags(parser: argparse.ArgumentParser, config_class, bases: dict
         elif isinstance(field.default, bool):
             kwargs["action"] = argparse.BooleanOptionalAction
         elif isinstance(field.default, int):
-            kwargs["type"] = int_at_least(meta.get("minimum", 1), meta.get("maximum"))
+            kwargs["type"] = _int_at_least(meta.get("minimum", 1), meta.get("maximum"))
         elif isinstance(field.default, float):
             kwargs["type"] = _checked_float(meta["check"]) if "check" in meta else _finite_float
         elif field.name.endswith("features"):
@@ -209,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "other option overrides one field of that setting (defaults shown per "
                     "setting).")
     _add_run_options(bike)
-    bike.add_argument("--runs", type=int_at_least(1, MAX_RUNS), default=1,
+    bike.add_argument("--runs", type=_int_at_least(1, MAX_RUNS), default=1,
                       help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")
     bike.add_argument("--model", choices=MODELS, default="mujoco",
                       help="MuJoCo bicycle or Randløv's analytic equations (default mujoco)")
@@ -237,13 +236,13 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = commands.add_parser(
         "sweep", help="resumable sweeps stored in SQLite (the friction sweep of Fig. 2)")
     sweep.add_argument("kind", choices=("friction",), help="which sweep")
-    sweep.add_argument("--runs", type=int_at_least(1, MAX_RUNS), default=20,
+    sweep.add_argument("--runs", type=_int_at_least(1, MAX_RUNS), default=20,
                        help="runs per point (default 20)")
     sweep.add_argument("--frictions", default="0:0.03:0.0025",
                        help="start:stop:step (stop included) or a comma list, in [0, 0.05]")
     sweep.add_argument("--methods", default="diva,diva-mf,sarsa",
                        help="comma list of diva, diva-mf, diva-iter, sarsa")
-    sweep.add_argument("--sarsa-episodes", type=int_at_least(1, MAX_RUNS), default=100,
+    sweep.add_argument("--sarsa-episodes", type=_int_at_least(1, MAX_RUNS), default=100,
                        help="SARSA training budget in episodes (default 100)")
     sweep.add_argument("--db", default="diva-sweeps.sqlite", help="results database")
     _add_backend_options(sweep)
@@ -253,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     oracle.add_argument("--friction", type=_finite_float, default=0.01,
                         help="the hill car's friction, in [0, 0.05]")
     oracle.add_argument("--grid", default="341x281", help="positions x speeds")
-    oracle.add_argument("--episodes", type=int_at_least(1, MAX_RUNS), default=20,
+    oracle.add_argument("--episodes", type=_int_at_least(1, MAX_RUNS), default=20,
                         help="seeded valley starts to report the optimal steps from")
     oracle.add_argument("--seed", type=_SEED, default=0,
                         help="seed of the first valley start (default 0)")

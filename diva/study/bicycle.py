@@ -131,14 +131,12 @@ class BicycleConfig:
         feature_indices(STATE_NAMES, self.q_features)
         # The rankers' memory bounds, checked before any work (mirroring doubles).
         utility = constraint_count([self.length] * self.mss, self.constraints, self.n_pairs)
-        for ranker, count, mirror, flag in (
-                (self.ranker, utility, self.mirror, "rank-pairs"),
-                (self.q_ranker, self.pairs if self.method == "diva-mf" else 0, self.q_mirror,
-                 "pairs")):
-            try:
-                check_constraint_count(count * (2 if mirror else 1), ranker)
-            except InvalidInputError as error:
-                raise InvalidInputError(f"--{flag}: {error}") from None
+        try:
+            check_constraint_count(utility * (2 if self.mirror else 1), self.ranker)
+        except InvalidInputError as error:
+            raise InvalidInputError(f"--rank-pairs: {error}") from None
+        if self.method == "diva-mf":
+            self.model_free.check_pairs()
         check_iterations(self)
         limit = math.degrees(FALL_TILT)
         check_real("initial_tilt (degrees)", self.initial_tilt, -limit, limit, low_open=True,

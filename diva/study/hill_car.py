@@ -11,7 +11,6 @@ import dataclasses
 
 from diva import tasks
 from diva.checks import check_real
-from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
 from diva.iteration import Iterate, Run
 from diva.lookahead import GreedyPolicy, check_lookahead
@@ -72,11 +71,8 @@ class HillCarConfig:
         check_lookahead(3, self.depth, 1)
         check_constraint_count(constraint_count([self.mss_length], self.constraints,
                                                 self.n_pairs), self.ranker)
-        if self.method == "diva-mf":  # the Qutility's pairs, ranked by the exact ranker
-            try:
-                check_constraint_count(self.pairs, "exact")
-            except InvalidInputError as error:
-                raise InvalidInputError(f"--pairs: {error}") from None
+        if self.method == "diva-mf":
+            self.model_free.check_pairs()
         check_iterations(self)
 
 

@@ -26,7 +26,7 @@ from diva.iteration import EVENTS, MAX_ITERATION_RUNS, MAX_ITERATIONS
 from diva.lookahead import MAX_HOLD, check_lookahead
 from diva.mss import MAX_MSS_STATES
 from diva.planning import PLANNERS, check_planner
-from diva.ranking import CONSTRAINTS
+from diva.ranking import CONSTRAINTS, check_constraint_count
 from diva.study import config_field
 
 
@@ -162,6 +162,14 @@ class ModelFree:
         if self.pairs > candidates:
             raise InvalidInputError(f"pairs {self.pairs:,} is more than the {candidates:,} "
                                     f"pairs that {self.transitions:,} transitions make")
+
+    def check_pairs(self) -> None:
+        """Raises `InvalidInputError` (naming ``--pairs``) if the Qutility's constraints,
+        mirrored copies included, exceed its ranker's memory bound (method 'diva-mf')."""
+        try:
+            check_constraint_count(self.pairs * (2 if self.q_mirror else 1), self.q_ranker)
+        except InvalidInputError as error:
+            raise InvalidInputError(f"--pairs: {error}") from None
 
 
 @dataclasses.dataclass(frozen=True)

@@ -23,8 +23,6 @@ from diva.study import MAX_JOBS, MAX_RUNS
 from diva.study import METHODS as DIVA_METHODS
 
 METHODS = (*DIVA_METHODS, "diva-iter", "sarsa")
-
-
 ITERATIONS = 3  # diva-iter: at most this many rank policy iterations (docs/rank_iteration.md)
 
 

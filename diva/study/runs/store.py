@@ -210,31 +210,33 @@ def inspect(path: Path, readonly: bool) -> _Snapshot | None:
     raise InvalidInputError(f"{where} {problem}")
 
 
-def _row_problem(row: tuple) -> str | None:
-    """What is wrong with one stored row (rowid first, then the columns read), or None."""
+def _parsed_row(row: tuple) -> tuple[dict | None, str | None]:
+    """One stored row (rowid first, then the columns read) as its entry, or None and what
+    is wrong with it."""
     _, method, friction, seed, steps, success, metrics, config, key, sweep = row
     if not all(isinstance(v, str) for v in (method, metrics, config, key, sweep)):
-        return "holds a text column of another type"
+        return None, "holds a text column of another type"
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
-        return f"has seed {seed!r} (expected an integer in [0, {MAX_SEED}])"
+        return None, f"has seed {seed!r} (expected an integer in [0, {MAX_SEED}])"
     if not isinstance(steps, int) or steps < 0:
-        return f"has steps {steps!r} (expected an integer >= 0)"
+        return None, f"has steps {steps!r} (expected an integer >= 0)"
     if success not in (0, 1) or isinstance(success, float):
-        return f"has success {success!r} (expected 0 or 1)"
+        return None, f"has success {success!r} (expected 0 or 1)"
     if not isinstance(friction, (int, float)) or not math.isfinite(friction) or friction < 0:
-        return f"has friction {friction!r} (expected a finite number >= 0)"
+        return None, f"has friction {friction!r} (expected a finite number >= 0)"
     parsed = {}
     for name, text in (("metrics", metrics), ("config", config)):
         try:
             parsed[name] = json.loads(text)
         except (ValueError, RecursionError):
-            return f"has {name} that are not JSON"
+            return None, f"has {name} that are not JSON"
         if not isinstance(parsed[name], dict):
-            return f"has {name} that are not a JSON object ({text[:40]!r})"
-    stored = parsed["metrics"]
-    if stored.get("steps") != steps or stored.get("success") is not bool(success):
-        return "has metrics that disagree with its steps and success columns"
-    return None
+            return None, f"has {name} that are not a JSON object ({text[:40]!r})"
+    if (parsed["metrics"].get("steps") != steps
+            or parsed["metrics"].get("success") is not bool(success)):
+        return None, "has metrics that disagree with its steps and success columns"
+    return {"method": method, "friction": float(friction), "seed": seed, "steps": steps,
+            "success": bool(success), **parsed, "config_hash": key}, None
 
 
 class ResultStore:
@@ -314,14 +316,11 @@ class ResultStore:
             raise InvalidInputError(f"--db {str(self.path)!r} cannot be read ({error})") \
                 from None
         for row in stored:
-            problem = _row_problem(row)
+            entry, problem = _parsed_row(row)
             if problem:
                 raise InvalidInputError(f"--db {str(self.path)!r}: run row {row[0]} {problem}")
-            _, m, f, s, st, ok, js, cfg, key, _ = row
-            entry = {"method": m, "friction": float(f), "seed": s, "steps": st,
-                     "success": bool(ok), "metrics": json.loads(js), "config": json.loads(cfg)}
-            if keys:
-                entry["config_hash"] = key
+            if not keys:
+                del entry["config_hash"]
             rows.append(entry)
         return rows
 
