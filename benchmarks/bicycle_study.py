@@ -54,8 +54,14 @@ def flags(config: BicycleConfig, base: BicycleConfig) -> str:
         elif isinstance(value, tuple):
             parts.append(f"{flag} {','.join(value)}")
         else:
-            parts.append(f"{flag} {value:g}" if isinstance(value, float) else f"{flag} {value}")
+            parts.append(f"{flag} {_exact(value)}" if isinstance(value, float)
+                         else f"{flag} {value}")
     return " ".join(parts)
+
+
+def _exact(value: float) -> str:
+    # Short where that is exact (0.05), else every digit: the command reruns the same run.
+    return f"{value:g}" if float(f"{value:g}") == value else repr(value)
 
 
 def command(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva") -> str:
@@ -148,7 +154,7 @@ def part_recovery(args, out):
         "steering controller balanced | command |\n|---|---|---|---|---|---|\n")
     for model in ("mujoco", "randlov"):
         for tilt in (2.0, 4.0, 6.0):
-            config = default_variant(model, initial_tilt=tilt, steps=steps)
+            config = default_variant(model, initial_tilt=math.radians(tilt), steps=steps)
             result = run_many(config, runs, seed=seed)
             s = result["summary"]
             held = sum(controller_episode(model, tilt, steps, seed + k) >= steps

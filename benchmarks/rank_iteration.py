@@ -15,6 +15,7 @@ rule would have run. The oracle is `diva.study.oracle` on a 341 x 281 grid.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import sqlite3
@@ -182,7 +183,7 @@ def maps(friction: float = 0.01, seed: int = 0) -> Path:
 # equations at the 30,000 steps; the MuJoCo model (about 3.4 ms per decision
 # here, 106 s per balanced 30,000-step episode) at 3,000 steps (30 s), to fit.
 BICYCLE = (("randlov", 20, 30_000, 2), ("mujoco", 20, 3_000, 1))
-TILTS = (2.0, 4.0, 6.0)
+TILTS = (2.0, 4.0, 6.0)  # degrees (the tables); the configs take radians
 
 
 def bicycle_run(model: str, seed: int, steps: int, iterations: int) -> dict:
@@ -197,7 +198,7 @@ def bicycle_run(model: str, seed: int, steps: int, iterations: int) -> dict:
     history = study.iterate_bicycle_utility(config, learned, seed, stop=False)
     rows = []
     for tilt in TILTS:
-        plain = dataclasses.replace(config, iterations=0, initial_tilt=tilt)
+        plain = dataclasses.replace(config, iterations=0, initial_tilt=math.radians(tilt))
         for it in history:
             if model == "randlov":
                 survived = len(study.randlov_episode(plain, it.utility, seed)[1])

@@ -218,8 +218,8 @@ class Balance(base.Task):
             initial_state = _check_state(initial_state)
             if abs(initial_state[1]) >= FALL_TILT:
                 raise InvalidInputError(
-                    f"initial tilt must be within ±{math.degrees(FALL_TILT):g}°, "
-                                 f"got {math.degrees(initial_state[1]):g}°")
+                    f"initial tilt must be within ±{FALL_TILT:.4g} rad "
+                    f"({math.degrees(FALL_TILT):g}°), got {initial_state[1]:.4g} rad")
             if random_start:
                 raise InvalidInputError("give initial_state or random_start, not both")
         self.actions = action_table(actions, drive)

@@ -63,7 +63,7 @@ def test_start_from_a_given_tilt_is_honoured():
     np.testing.assert_allclose(diva.state_vector(env), state, atol=1e-9)
     with pytest.raises(ValueError, match="initial tilt"):
         tasks.load("bicycle", "balance", {"initial_state": [0, 0.3, 0, 0]})
-    config = default_variant("randlov", initial_tilt=4.0, steps=3)
+    config = default_variant("randlov", initial_tilt=math.radians(4.0), steps=3)
     states, _ = randlov_episode(config, lambda s: -np.abs(s[:, 1]), seed=0)
     assert states[0, 1] == pytest.approx(math.radians(4.0))
 
@@ -128,8 +128,8 @@ def test_cli_bicycle_flags_follow_the_config():
     for model in bicycle.MODELS:  # every model of the study is a --model choice
         assert parser.parse_args(["bicycle", "--model", model]).model == model
     text = parser.parse_args(["bicycle", "--features", "tilt,tilt_rate",
-                                          "--q-mirror", "--initial-tilt", "4"])
-    assert text.features == ("tilt", "tilt_rate") and text.q_mirror and text.initial_tilt == 4.0
+                                          "--q-mirror", "--initial-tilt", "0.07"])
+    assert text.features == ("tilt", "tilt_rate") and text.q_mirror and text.initial_tilt == 0.07
 
 
 def test_too_many_exact_constraints_are_refused_before_any_work(cli_error):

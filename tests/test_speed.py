@@ -1,6 +1,7 @@
 """The speed paths give the plain paths' results bit for bit (fixed seeds)."""
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -84,7 +85,7 @@ def test_greedy_episodes_agree_with_and_without_batching():
 
     # A short episode from a lean (the policy has to work): every decision compared.
     config = dataclasses.replace(default_variant("mujoco"), mss=10, n_pairs=300, steps=150,
-                                 initial_tilt=3.0)
+                                 initial_tilt=math.radians(3.0))
     learned = learn(config, 0)
     env = learned.env
     runs = []

@@ -108,8 +108,8 @@ class BicycleConfig:
     actions: str = _field("5", "the paper's 5 actions or Randløv's 9", choices=("5", "9"))
     steps: int = _field(30000, "balance target in control steps of 0.01 s",
                         maximum=MAX_STEPS)
-    initial_tilt: float = _field(0.0, "balance episodes start leaning this much (degrees; "
-                                      "recovery)")
+    initial_tilt: float = _field(0.0, "balance episodes start leaning this much (rad, as "
+                                      "every angle here; recovery)")
     method: str = _field("diva", "diva: look-ahead; diva-mf: Qutility (no simulator)",
                          choices=METHODS)
     q_features: tuple[str, ...] | None = _field(
@@ -138,14 +138,13 @@ class BicycleConfig:
         if self.method == "diva-mf":
             self.model_free.check_pairs()
         check_iterations(self)
-        limit = math.degrees(FALL_TILT)
-        check_real("initial_tilt (degrees)", self.initial_tilt, -limit, limit, low_open=True,
-                   high_open=True)
+        check_real("initial_tilt (rad)", self.initial_tilt, -FALL_TILT, FALL_TILT,
+                   low_open=True, high_open=True)
 
     @property
     def initial_state(self) -> np.ndarray:
         """The balance episode's start (θ, ω, dθ/dt, dω/dt): upright or leaning."""
-        return np.array([0.0, math.radians(self.initial_tilt), 0.0, 0.0])
+        return np.array([0.0, self.initial_tilt, 0.0, 0.0])
 
 
 def default_variant(model: str, **changes) -> BicycleConfig:
