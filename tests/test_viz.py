@@ -273,3 +273,27 @@ def test_the_significance_key_appears_only_where_sarsa_ran(tmp_path, monkeypatch
     with_sarsa, without = legends
     assert any("differs from SARSA" in t for t in with_sarsa)
     assert not any("differs from SARSA" in t for t in without)
+
+
+@pytest.mark.parametrize("frictions", [(0.0, 0.02), tuple(np.arange(13) * 0.0025)])
+def test_the_friction_ticks_do_not_overlap(tmp_path, monkeypatch, frictions):
+    # The quick protocol's two points once drew 9 ticks of "0.0000" .. "0.0200" into
+    # each other; every tick label's box must stay clear of its neighbours'.
+    from diva.study.runs.report import sweep_statistics
+
+    boxes = []
+
+    def keep(fig, path):
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        boxes.extend(t.get_window_extent(renderer) for t in fig.axes[0].get_xticklabels()
+                     if t.get_text() and t.get_visible())
+        return path
+
+    monkeypatch.setattr(figures, "_save", keep)
+    rows = [{"method": "diva", "friction": float(f), "seed": 0, "success": True,
+             "steps": 100} for f in frictions]
+    figures.friction_sweep(sweep_statistics(rows), tmp_path / "a.png")
+    boxes.sort(key=lambda box: box.x0)
+    assert len(boxes) >= 3
+    assert all(a.x1 + 2 < b.x0 for a, b in zip(boxes, boxes[1:]))

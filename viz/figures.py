@@ -7,6 +7,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 # The paper's colour code for methods and for the hill car's actions.
 METHOD_STYLE = {"diva": ("DIVA (model-based)", "tab:red"),
@@ -57,10 +58,14 @@ def friction_sweep(stats: dict, path, time_limit: int = 1000,
     ax.text(0.99, time_limit, "time limit (failure) ", va="bottom", ha="right", fontsize=8,
             color="grey", transform=ax.get_yaxis_transform())
     ax.set_ylim(0, time_limit * 1.08)
+    # At most 6 ticks, printed short (0.005, not 0.0050): a narrow range's 9 default
+    # ticks of 6 characters ran into each other.
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
     ax.set_xlabel("friction (fraction of speed lost per control step)")
     ax.set_ylabel("control steps to the goal (0.03 s each)")
     ax.set_title(f"Hill car: median steps to the goal\nband: 25th-75th percentile; {most} "
-                 "runs per point unless marked", fontsize=9)
+                 f"run{'s' if most != 1 else ''} per point unless marked", fontsize=9)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     fig.tight_layout()
     return _save(fig, path)
