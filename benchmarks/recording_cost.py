@@ -1,6 +1,6 @@
 """What rerun recording adds to a run.
 
-    python benchmarks/recording_cost.py > docs/recording.md
+    python benchmarks/recording_cost.py > docs/recording_cost.md
 """
 
 import platform
@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import rerun as rr
 
 from diva import tasks
 from diva.study.hill_car import HillCarConfig, hill_car_run, run_hill_car
@@ -49,8 +50,8 @@ def main():
     bike_write = time.perf_counter() - start
 
     out("# What recording costs\n\n"
-        f"Made by `python benchmarks/recording_cost.py > docs/recording.md` "
-        f"({platform.machine()}, rerun-sdk 0.41).\n\n"
+        f"Made by `python benchmarks/recording_cost.py > docs/recording_cost.md` "
+        f"({platform.machine()}, rerun-sdk {rr.__version__}).\n\n"
         "| run | without recording | with recording |\n|---|---|---|\n"
         f"| `diva demo` (hill car, 20 episodes) | {plain:.2f} s | {run:.2f} s run + "
         f"{write:.2f} s to write `{path.name}` ({path.stat().st_size / 1e3:.0f} kB), of which "

@@ -1,3 +1,5 @@
+import itertools
+
 import mujoco
 import numpy as np
 import pytest
@@ -28,6 +30,16 @@ def archetypes(path) -> dict:
     return found
 
 
+def legend_hidden(view) -> bool:
+    legend = view.properties["PlotLegend"]
+    return not legend.visible.as_arrow_array().to_pylist()[0]
+
+
+def y_range(view) -> tuple[float, float]:
+    axis = view.properties["ScalarAxis"]
+    return tuple(axis.range.as_arrow_array().to_pylist()[0])
+
+
 def has_blueprint(path) -> bool:
     return len(RrdReader(str(path)).blueprints()) == 1
 
@@ -37,6 +49,28 @@ def hill_car_run():  # (result, artifacts) of a small diva-mf run
     config = hill_car.HillCarConfig(friction=0.01, mss_length=400, n_pairs=400, episodes=2,
                            method="diva-mf", transitions=300, pairs=100)
     return hill_car.hill_car_run(config, record=True)
+
+
+def test_a_recording_up_to_a_step_keeps_the_whole_runs_layout(hill_car_run, tmp_path,
+                                                                monkeypatch):
+    import diva.viz.recording as recording
+
+    layouts, stream = [], recording._stream
+
+    def keep(path, app, blueprint):
+        left = blueprint.root_container.contents[0].contents[0]  # 3D scene over the series
+        layouts.append([y_range(view) for view in left.contents[1:]])
+        return stream(path, app, blueprint)
+
+    monkeypatch.setattr(recording, "_stream", keep)
+    result, artifacts = hill_car_run
+    whole = record_hill_car(tmp_path / "whole.rrd", result, artifacts, grid_shape=(8, 12))
+    cut = record_hill_car(tmp_path / "cut.rrd", result, artifacts, grid_shape=(8, 12), upto=5)
+    rows, whole_rows = entity_rows(cut), entity_rows(whole)
+    assert rows["/episode/0/position"] == 5 + 2  # steps 0..5 and the series' style
+    assert rows["/world/car"] == 6 < whole_rows["/world/car"]  # the 3D replay too
+    assert rows["/phase/utility"] == whole_rows["/phase/utility"] == 1
+    assert layouts[0] == layouts[1] and len(layouts[0]) == 3  # the whole run's y ranges
 
 
 def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
@@ -102,9 +136,12 @@ def test_the_bicycle_view_follows_the_frame_over_a_long_ride(tmp_path):
         np.testing.assert_allclose(follow[step], [frame[step, 0], frame[step, 1], 0.0])
     from diva.viz.recording import _bicycle_blueprint
 
-    layout, texts = _bicycle_blueprint(scene=True).root_container.contents
-    view = layout.contents[0]
+    layout, texts = _bicycle_blueprint(True, ("nothing", "steer_left"),
+                                        np.zeros((3, 4))).root_container.contents
+    view, (state, action, _) = layout.contents[0], layout.contents[1].contents
     assert str(view.origin) == "/world/follow"  # the 3D view takes it as its origin
+    assert "0 nothing, 1 steer_left" in str(action.name)  # the integers named
+    assert legend_hidden(state) and legend_hidden(action)
     assert [str(v.origin) for v in texts.contents] == ["/config"]  # the config, readable
 
 
@@ -242,11 +279,19 @@ def test_a_long_floor_is_drawn_where_the_bodies_are():
 
 
 def test_phase_views_have_axes_and_the_decisions_their_own_view():
-    from diva.viz.recording import PhaseGrid, _blueprint
+    from diva.viz.recording import PhaseGrid, _blueprint, series_views
 
-    blueprint = _blueprint("hill car", "U", "/episode", decisions=True)
+    kinds = [("position", "position (m)", np.array([-0.5, 0.5])),
+             ("action", "action (0 backward, 1 neutral)", [0, 1])]
+    blueprint = _blueprint("hill car", "U", series_views(kinds, episodes=3), decisions=True)
     layout, texts = blueprint.root_container.contents
-    _, phase = layout.contents  # the 3D scene and the series; the phase plane
+    left, phase = layout.contents  # the 3D scene and the series; the phase plane
+    _, position, action = left.contents  # a series view per kind, legend off the data
+    assert [str(c) for c in position.contents] == [f"+ /episode/{k}/position" for k in range(3)]
+    assert legend_hidden(position) and legend_hidden(action)
+    # The y ranges fixed to the data (with a margin), not fitted to what has streamed in.
+    assert y_range(position) == pytest.approx((-0.55, 0.55))
+    assert y_range(action) == pytest.approx((-0.3, 1.3))
     field, decisions = phase.contents
     assert [str(v.origin) for v in texts.contents] == ["/config", "/metrics"]
     assert str(field.origin) == str(decisions.origin) == "/phase"
@@ -296,4 +341,4 @@ def test_the_friction_ticks_do_not_overlap(tmp_path, monkeypatch, frictions):
     figures.friction_sweep(sweep_statistics(rows), tmp_path / "a.png")
     boxes.sort(key=lambda box: box.x0)
     assert len(boxes) >= 3
-    assert all(a.x1 + 2 < b.x0 for a, b in zip(boxes, boxes[1:]))
+    assert all(a.x1 + 2 < b.x0 for a, b in itertools.pairwise(boxes))

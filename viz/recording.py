@@ -22,8 +22,12 @@ Entities:
   no axes over an image); the decisions have a view of their own beside the field's.
 - ``/phase/mss``: the MSS states; ``/phase/trajectory/<k>``: episode ``k``'s state at each
   step, in the field's pixel coordinates (the blueprint shows them up to the cursor).
-- ``/episode/<k>/<state>``, ``/episode/<k>/action``: named, coloured series (hill car,
-  suite); bicycle: ``/bicycle/<state>``, ``/bicycle/action``, ``/bicycle/utility``.
+- ``/episode/<k>/<state>``, ``/episode/<k>/action``: named series (hill car, suite), one
+  time-series view per kind (a task with more than 4 state components: one view for the
+  state), each kind in its own hue, darker for earlier episodes; the view's title is the
+  key (the legend, drawn over the data, is off; hovering a line names it) and names the
+  actions' integers. Bicycle: ``/bicycle/<state>``, ``/bicycle/action`` (a view each),
+  ``/bicycle/utility``.
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ from diva.viz.scene import log_body_poses, log_model, time_indexes
 ACTION_RGB = {"backward": (31, 119, 180), "neutral": (44, 160, 44), "forward": (214, 39, 40)}
 _SERIES_RGB = [tuple(int(255 * c) for c in colormaps["tab10"](k)[:3]) for k in range(10)]
 _KIND_MAPS = ("Blues", "Greens", "Oranges", "Purples", "Reds", "Greys")
+SHOWN = 5  # episodes drawn (series, trajectories, the replay is the first's)
 
 
 def _shade(kind: int, episode: int) -> tuple[int, int, int]:
@@ -84,17 +89,47 @@ def _growing() -> list:
                                  end=rrb.TimeRangeBoundary.cursor_relative())]
 
 
-def _blueprint(scene: str | None, phase: str | None, series: str,
-               iterations: int = 0, decisions: bool = False,
-               actions: tuple[str, ...] = ()) -> rrb.Blueprint:
-    # Left: the 3D scene over the time series; right: the phase plane's field and, beside
-    # it in a view of their own (an overlay mixed the two colour maps), the decisions,
-    # each with the axes, the MSS and the episodes; then one small view per iterate.
-    left = [rrb.Spatial3DView(origin="/world", name=scene)] if scene is not None else []
-    # The actions' names in the title (up to 9), not in every episode's legend entry.
+def series_views(kinds: list[tuple], episodes: int,
+                 root: str = "/episode") -> list[rrb.TimeSeriesView]:
+    """One time-series view per series kind ``(entity leaf, title, values)``, holding that
+    kind for every episode ``root/<k>/<leaf>``, its y range fixed to `values` (all of
+    them, so the view does not fit itself to what has streamed in so far); the key is the
+    title (the legend, drawn over the data, is off; hovering a line names it)."""
+    shades = " (episodes 0, 1, ...: dark to light)" if episodes > 1 else ""
+    return [rrb.TimeSeriesView(
+        origin=root, name=title + shades,
+        contents=[f"+ {root}/{k}/{leaf}" for k in range(episodes)],
+        axis_y=_y_axis(values), plot_legend=rrb.PlotLegend(visible=False))
+        for leaf, title, values in kinds]
+
+
+def _y_axis(values) -> rrb.ScalarAxis | None:
+    # The values' range and a margin (an integer series: its integers and half a step).
+    if values is None or np.size(values) == 0:
+        return None
+    values = np.asarray(values, dtype=float)
+    lo, hi = float(np.min(values)), float(np.max(values))
+    if np.issubdtype(np.asarray(values).dtype, np.integer) or np.all(values == np.round(values)):
+        margin = 0.3
+    else:
+        margin = 0.05 * (hi - lo) or 0.5
+    return rrb.ScalarAxis(range=(lo - margin, hi + margin))
+
+
+def _actions_title(actions: tuple[str, ...]) -> str:
+    # The actions' names (up to 9) beside their integers, once, in the view's title.
     named = ", ".join(f"{i} {n}" for i, n in enumerate(actions))
-    left.append(rrb.TimeSeriesView(origin=series, name="time series" + (
-        f" (action: {named})" if 0 < len(actions) <= 9 else "")))
+    return "action" + (f" ({named})" if 0 < len(actions) <= 9 else "")
+
+
+def _blueprint(scene: str | None, phase: str | None, series: list[rrb.TimeSeriesView],
+               iterations: int = 0, decisions: bool = False) -> rrb.Blueprint:
+    # Left: the 3D scene over the time series (a view per kind); right: the phase plane's
+    # field and, beside it in a view of their own (an overlay mixed the two colour maps),
+    # the decisions, each with the axes, the MSS and the episodes; then one small view per
+    # iterate.
+    left = [rrb.Spatial3DView(origin="/world", name=scene)] if scene is not None else []
+    left += series
     right = []
     if phase is not None:
         shared = ["+ /phase/axes/**", "+ /phase/mss", "+ /phase/trajectory/**"]
@@ -107,11 +142,20 @@ def _blueprint(scene: str | None, phase: str | None, series: str,
                 time_ranges=_growing(),
                 contents=["+ /phase/decisions", "+ /phase/q_decisions", *shared]))
     if iterations:
-        # One small phase view per rank-iteration iterate: U_k and its greedy decisions.
-        right.append(rrb.Horizontal(*(
-            rrb.Spatial2DView(origin=f"/iterations/{k}", name=f"U_{k} and its decisions")
-            for k in range(iterations))))
-    columns = [rrb.Vertical(*left)] + ([rrb.Vertical(*right)] if right else [])
+        # Per rank-iteration iterate, two small views: U_k, and its greedy decisions (not
+        # one over the other: mixed, neither colour map reads).
+        axes = ["+ /iterations/{k}/axes/**"]
+        for name, layers in (("U_{k}", ["+ /iterations/{k}/utility",
+                                          "+ /iterations/{k}/range"]),
+                             ("U_{k}: greedy decisions", ["+ /iterations/{k}/decisions"])):
+            right.append(rrb.Horizontal(*(
+                rrb.Spatial2DView(origin=f"/iterations/{k}", name=name.format(k=k),
+                                  contents=[c.format(k=k) for c in layers + axes])
+                for k in range(iterations))))
+    # The 3D scene as tall as the series views together.
+    shares = ([len(series)] if scene is not None else []) + [1] * len(series)
+    columns = [rrb.Vertical(*left, row_shares=shares)] + (
+        [rrb.Vertical(*right)] if right else [])
     return _with_panels(rrb.Horizontal(*columns))
 
 
@@ -136,8 +180,12 @@ def _text(recording, config: dict | None, summary: dict | None) -> None:
 
 def _series(recording, entity: str, values, dt: float, name: str | None = None,
             colour=None) -> None:
+    # An action's integers drawn as they are: zoomed out, the viewer's default averages
+    # neighbouring points (actions 0 and 2 would read as 1).
+    exact = "Off" if entity.endswith("/action") else None
     recording.log(entity, rr.SeriesLines(names=[name or entity.rsplit("/", 1)[-1]],
-                                         colors=[colour or _SERIES_RGB[0]]), static=True)
+                                         colors=[colour or _SERIES_RGB[0]],
+                                         aggregation_policy=exact), static=True)
     recording.send_columns(
         entity, indexes=time_indexes(len(values), dt),
         columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
@@ -227,7 +275,7 @@ def log_axes(recording, root: str, grid: PhaseGrid, names: tuple[str, str],
     if values is not None:  # the field's colour range, below the x axis's name
         recording.log(f"{root}/range", rr.Points2D(
             [[w / 2, h + 0.5 + 10 * tick]], radii=[0.01], colors=[(40, 40, 40)],
-            labels=[f"U from {np.min(values):.3g} (dark) to {np.max(values):.3g} (yellow)"],
+            labels=[f"U: {np.min(values):.3g} (dark) to {np.max(values):.3g} (yellow)"],
             show_labels=True), static=True)
 
 
@@ -267,19 +315,36 @@ def poses_from_states(env, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return positions, quaternions
 
 
-def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90)) -> Path:
+def _until(episodes: list[dict], upto: int | None) -> list[dict]:
+    """The episodes' states and actions up to step `upto` (all of them for None)."""
+    if upto is None:
+        return episodes
+    return [{**e, "states": e["states"][:upto + 1], "actions": e["actions"][:upto + 1]}
+            for e in episodes]
+
+
+def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90),
+                    upto: int | None = None) -> Path:
     """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
-    artifacts."""
+    artifacts (with `upto`, the episodes' steps up to that one only, the layout and the
+    fields as for the whole run: the viewer, which opens on the last step, shows step
+    `upto`)."""
     history = getattr(artifacts, "history", None)
-    blueprint = _blueprint("hill car", "utility U, MSS, episodes", "/episode",
-                           iterations=len(history or ()), decisions=True,
-                           actions=tuple(artifacts.env.task.actions))
+    shown = artifacts.episodes[:SHOWN]
+    states = np.concatenate([e["states"] for e in shown]) if shown else np.zeros((0, 2))
+    actions = np.concatenate([e["actions"] for e in shown]) if shown else np.zeros(0)
+    names = tuple(artifacts.env.task.actions)
+    kinds = [("position", "position (m)", states[:, 0]), ("speed", "speed (m/s)", states[:, 1]),
+             ("action", _actions_title(names), [0, len(names) - 1] if len(actions) else None)]
+    blueprint = _blueprint("hill car", "utility U, MSS, episodes",
+                           series_views(kinds, len(shown)),
+                           iterations=len(history or ()), decisions=True)
     with _stream(path, "diva_hill_car", blueprint) as recording:
-        _log_hill_car(recording, result, artifacts, grid_shape)
+        _log_hill_car(recording, result, artifacts, grid_shape, upto)
     return Path(path)
 
 
-def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
+def _log_hill_car(recording, result: dict, artifacts, grid_shape, upto) -> None:
     env, ranker = artifacts.env, artifacts.ranker
     names = list(env.task.actions)
     history = getattr(artifacts, "history", None)
@@ -309,10 +374,10 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
         values = it.utility.decision_function(grid.states).reshape(grid.rows, grid.cols)
         recording.log(f"iterations/{it.iteration}/utility", _depth(values), static=True)
         log_axes(recording, f"iterations/{it.iteration}", grid,
-                 ("position (m)", "speed (m/s)"), values)
+                 ("position (m)", "speed (m/s)"), values, ticks=3)
         recording.log(f"iterations/{it.iteration}/decisions", rr.SegmentationImage(
-            decisions if it.utility is ranker else decision_map(env, it.utility, grid),
-            opacity=0.6), static=True)
+            decisions if it.utility is ranker else decision_map(env, it.utility, grid)),
+                      static=True)
     if history:
         _annotate_actions(recording, names, "iterations")
     policy = artifacts.policy
@@ -321,7 +386,8 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
         recording.log("phase/q_decisions", rr.SegmentationImage(q_actions, opacity=0.5),
                       static=True)
     dt = env.control_timestep()
-    for k, episode in enumerate(artifacts.episodes[:5]):
+    episodes = _until(artifacts.episodes[:SHOWN], upto)
+    for k, episode in enumerate(episodes):
         states, colour = episode["states"], _SERIES_RGB[k % 10]
         _trajectory(recording, f"phase/trajectory/{k}", grid.pixels(states), dt, colour)
         _series(recording, f"episode/{k}/position", states[:, 0], dt, f"position {k} (m)",
@@ -330,19 +396,14 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape) -> None:
                 _shade(1, k))
         _series(recording, f"episode/{k}/action", episode["actions"], dt, f"action {k}",
                 _shade(2, k))
-    if artifacts.episodes:
-        log_body_poses(recording, model, *poses_from_states(env, artifacts.episodes[0]["states"]),
-                       dt)
+    if episodes:
+        log_body_poses(recording, model, *poses_from_states(env, episodes[0]["states"]), dt)
 
 
-def _wrapped_strips(points: np.ndarray, states: np.ndarray, limit: float) -> list:
-    # Split a trajectory where a wrapped angle jumps across +-pi (no line across the map).
-    jumps = np.flatnonzero(np.abs(np.diff(states[:, 0])) > limit) + 1
-    return [part for part in np.split(points, jumps) if len(part) > 1]
-
-
-def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
-    """Writes the recording of a `diva.study.suite.suite_run(..., record=True)` result."""
+def record_suite(path, result: dict, artifacts, grid_shape=(90, 90),
+                 upto: int | None = None) -> Path:
+    """Writes the recording of a `diva.study.suite.suite_run(..., record=True)` result
+    (`upto` as for `record_hill_car`)."""
     from diva.hooks import hook
 
     env, ranker = artifacts.env, artifacts.ranker
@@ -352,14 +413,54 @@ def record_suite(path, result: dict, artifacts, grid_shape=(90, 90)) -> Path:
 
     action_names, _ = action_table(env)
     blueprint = _blueprint(result["config"]["suite_task"],
-                           "utility, MSS, episodes" if two_d else None, "/episode",
-                           actions=action_names)
+                           "utility, MSS, episodes" if two_d else None,
+                           _suite_series(env, artifacts.episodes[:SHOWN], action_names))
     with _stream(path, "diva_suite", blueprint) as recording:
-        _log_suite(recording, result, artifacts, bounds if two_d else None, grid_shape)
+        _log_suite(recording, result, artifacts, bounds if two_d else None, grid_shape, upto)
     return Path(path)
 
 
-def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
+def _suite_series(env, episodes, action_names) -> list[rrb.TimeSeriesView]:
+    """A view per state component (up to 4; more share one view), and the actions (or a
+    sampling planner's controls, one line per actuator)."""
+    from diva.hooks import hook
+
+    if not episodes:
+        return []
+    width = episodes[0]["states"].shape[1]
+    names = hook(env.task, "state_names") or [f"state_{i}" for i in range(width)]
+    model = env.physics.model.ptr
+    states = np.concatenate([e["states"] for e in episodes])
+    actions = np.concatenate([e["actions"] for e in episodes])
+    if width <= 4:
+        views = series_views([(n, n, states[:, i]) for i, n in enumerate(names)],
+                             len(episodes))
+    else:
+        views = [_grouped("/episode", [f"{k}/{n}" for k in range(len(episodes))
+                                       for n in names], f"state ({width} components)",
+                          states)]
+    if actions.ndim == 2:
+        views.append(_grouped("/episode", [
+            f"{k}/control/{_actuator(model, j)}" for k in range(len(episodes))
+            for j in range(model.nu)], f"controls ({model.nu} actuators)", actions))
+    else:
+        views += series_views([("action", _actions_title(tuple(action_names)),
+                                [0, len(action_names) - 1])], len(episodes))
+    return views
+
+
+def _grouped(root: str, leaves: list[str], title: str, values) -> rrb.TimeSeriesView:
+    return rrb.TimeSeriesView(origin=root, name=title + " (hover a line for its name)",
+                              contents=[f"+ {root}/{leaf}" for leaf in leaves],
+                              axis_y=_y_axis(values),
+                              plot_legend=rrb.PlotLegend(visible=False))
+
+
+def _actuator(model, j: int) -> str:
+    return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) or f"u{j}"
+
+
+def _log_suite(recording, result: dict, artifacts, bounds, grid_shape, upto) -> None:
     from diva.hooks import hook
 
     env, ranker = artifacts.env, artifacts.ranker
@@ -368,7 +469,8 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
     log_model(recording, model)
     names = hook(env.task, "state_names")
     dt = env.control_timestep()
-    episodes = artifacts.episodes[:5]
+    whole = artifacts.episodes[:SHOWN]
+    episodes = _until(whole, upto)
     for k, episode in enumerate(episodes):
         states = episode["states"]
         for i in range(states.shape[1]):
@@ -378,7 +480,7 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
         actions = episode["actions"]
         if actions.ndim == 2:  # a sampling planner's controls: one series per actuator
             for j in range(actions.shape[1]):
-                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, j) or f"u{j}"
+                name = _actuator(model, j)
                 _series(recording, f"episode/{k}/control/{name}", actions[:, j], dt,
                         f"{name} {k}", _shade(states.shape[1] + j, k))
         else:
@@ -388,7 +490,7 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
         log_body_poses(recording, model, *poses_from_states(env, episodes[0]["states"]), dt)
     if bounds is not None:  # a 2-D state: the utility field
         # The task's bounds, widened to every state drawn on the field (spins exceed them).
-        shown = np.concatenate([*artifacts.sequences, *(e["states"] for e in episodes)])
+        shown = np.concatenate([*artifacts.sequences, *(e["states"] for e in whole)])
         low = np.minimum(bounds()[0], shown.min(axis=0))
         high = np.maximum(bounds()[1], shown.max(axis=0))
         grid = PhaseGrid(low, high, grid_shape)
@@ -407,12 +509,24 @@ def _log_suite(recording, result: dict, artifacts, bounds, grid_shape) -> None:
 _BICYCLE_STATES = ("handlebar", "tilt", "handlebar_rate", "tilt_rate")
 
 
+def _bicycle_actions(config: dict | None) -> tuple[str, ...]:
+    from diva.tasks.bicycle import action_table  # the run's table: the paper's 5 or 9
+
+    return tuple(action_table((config or {}).get("actions", "5"), 0.0))
+
+
 def record_bicycle(path, env, poses: tuple[np.ndarray, np.ndarray], states: np.ndarray,
-                   actions: np.ndarray, utility=None, config: dict | None = None) -> Path:
+                   actions: np.ndarray, utility=None, config: dict | None = None,
+                   upto: int | None = None) -> Path:
     """Writes a MuJoCo bicycle recording: every body's pose per step (`poses`: positions
     ``(T, nbody, 3)`` and quaternions ``(T, nbody, 4)`` as `bicycle_poses` returns them)
-    over the model's geoms, the balance state and actions over time, and a utility slice."""
-    with _stream(path, "diva_bicycle", _bicycle_blueprint(scene=True)) as recording:
+    over the model's geoms, the balance state and actions over time, and a utility slice
+    (`upto` as for `record_hill_car`)."""
+    blueprint = _bicycle_blueprint(True, _bicycle_actions(config), states)
+    if upto is not None:
+        end = upto + 1
+        poses, states, actions = (poses[0][:end], poses[1][:end]), states[:end], actions[:end]
+    with _stream(path, "diva_bicycle", blueprint) as recording:
         _log_bicycle(recording, states, actions, env.control_timestep(), utility, config)
         model = env.physics.model.ptr
         log_model(recording, model)
@@ -438,22 +552,32 @@ def log_follow(recording, model, positions: np.ndarray, dt: float) -> None:
 def record_states(path, states: np.ndarray, actions: np.ndarray, dt: float, utility=None,
                   config: dict | None = None) -> Path:
     """A bicycle recording without 3D bodies (e.g. Randløv's analytic model)."""
-    with _stream(path, "diva_bicycle", _bicycle_blueprint(scene=False)) as recording:
+    blueprint = _bicycle_blueprint(False, _bicycle_actions(config), states)
+    with _stream(path, "diva_bicycle", blueprint) as recording:
         _log_bicycle(recording, states, actions, dt, utility, config)
     return Path(path)
 
 
-def _bicycle_blueprint(scene: bool) -> rrb.Blueprint:
-    return _with_panels(rrb.Horizontal(
-        *([rrb.Spatial3DView(origin="/" + FOLLOW, contents="/world/**",
+def _bicycle_blueprint(scene: bool, actions: tuple[str, ...],
+                       states: np.ndarray) -> rrb.Blueprint:
+    state = rrb.TimeSeriesView(
+        origin="/bicycle", name="balance state (rad, rad/s): handlebar blue, tilt orange, "
+        "handlebar_rate green, tilt_rate red",
+        contents=[f"+ /bicycle/{name}" for name in _BICYCLE_STATES],
+        axis_y=_y_axis(states), plot_legend=rrb.PlotLegend(visible=False))
+    action = rrb.TimeSeriesView(origin="/bicycle", name=_actions_title(actions),
+                                contents="+ /bicycle/action",
+                                axis_y=_y_axis([0, len(actions) - 1]),
+                                plot_legend=rrb.PlotLegend(visible=False))
+    utility = rrb.Spatial2DView(origin="/bicycle/utility",
+                                name="U(tilt, tilt rate), handlebar at rest")
+    view = rrb.Spatial3DView(origin="/" + FOLLOW, contents="/world/**",
                              name="bicycle (camera follows the frame)",
                              eye_controls=rrb.EyeControls3D(
-                                 position=(-3.0, -3.0, 2.0), look_target=(0.5, 0.0, 0.6)))]
-          if scene else []),
-        rrb.Vertical(rrb.TimeSeriesView(origin="/bicycle", name="balance state and action"),
-                     rrb.Spatial2DView(origin="/bicycle/utility",
-                                       name="U(tilt, tilt rate), handlebar at rest"))),
-        texts=("config",))
+                                 position=(-3.0, -3.0, 2.0), look_target=(0.5, 0.0, 0.6)))
+    return _with_panels(rrb.Horizontal(*([view] if scene else []),
+                                       rrb.Vertical(state, action, utility)),
+                        texts=("config",))
 
 
 def _log_bicycle(recording, states, actions, dt, utility, config) -> None:
@@ -461,16 +585,15 @@ def _log_bicycle(recording, states, actions, dt, utility, config) -> None:
     for k, name in enumerate(_BICYCLE_STATES):
         _series(recording, f"bicycle/{name}", states[:, k], dt, f"{name} (rad, rad/s)",
                 _SERIES_RGB[k])
-    _series(recording, "bicycle/action", actions, dt,
-            "action (0 nothing, 1/2 steer left/right, 3/4 lean left/right)", _SERIES_RGB[4])
-    if utility is not None:
-        tilts = np.linspace(-0.2, 0.2, 81)
-        rates = np.linspace(1.0, -1.0, 61)
-        grid = np.stack(np.meshgrid(tilts, rates), axis=-1).reshape(-1, 2)
-        states_grid = np.zeros((len(grid), 4))
-        states_grid[:, 1], states_grid[:, 3] = grid[:, 0], grid[:, 1]
-        values = utility(states_grid).reshape(len(rates), len(tilts))
+    _series(recording, "bicycle/action", actions, dt, "action", _SERIES_RGB[4])
+    if utility is not None:  # U over (tilt, tilt rate), handlebar and its rate at 0
+        grid = PhaseGrid([-0.2, -1.0], [0.2, 1.0], (61, 81))
+        states_grid = np.zeros((len(grid.states), 4))
+        states_grid[:, 1], states_grid[:, 3] = grid.states[:, 0], grid.states[:, 1]
+        values = utility(states_grid).reshape(grid.rows, grid.cols)
         _field(recording, values, ("tilt_rate", "tilt"), entity="bicycle/utility")
+        log_axes(recording, "bicycle/utility", grid, ("tilt (rad)", "tilt rate (rad/s)"),
+                 values)
 
 
 def bicycle_poses(env, policy, steps: int, seed: int = 0):
