@@ -119,6 +119,11 @@ def prepare_stores(tmp: Path) -> None:
     our_store(tmp / "empty_metrics.sqlite", metrics="{}")
     our_store(tmp / "trigger.sqlite", sql="CREATE TRIGGER t AFTER INSERT ON runs BEGIN "
                                           "DELETE FROM runs; END;")
+    from diva.study.oracle import model_hash
+
+    our_store(tmp / "bad_oracle.sqlite", sql="INSERT INTO oracle VALUES "
+              f"('{model_hash()}', 0.01, '341x281', 0, -1, 1);")
+    our_store(tmp / "future.sqlite", sql="PRAGMA user_version=3;")
     corrupted = our_store(tmp / "corrupted.sqlite", rows=400)
     data = bytearray(corrupted.read_bytes())
     page = int.from_bytes(data[16:18], "big")
@@ -185,6 +190,9 @@ CASES = (
     Case("database", ("report", "--db", "{tmp}/empty_metrics.sqlite", "--out", "{tmp}/r"),
          "disagree"),
     Case("database", (*_SWEEP, "--db", "{tmp}/trigger.sqlite"), "schema differs from ours"),
+    Case("database", ("report", "--oracle", "--db", "{tmp}/bad_oracle.sqlite", "--out",
+                      "{tmp}/r"), "oracle row 1 has seed 0, steps -1"),
+    Case("database", (*_SWEEP, "--db", "{tmp}/future.sqlite"), "schema version 3"),
     Case("database", ("report", "--db", "{tmp}/corrupted.sqlite", "--out", "{tmp}/r"),
          "integrity check"),
     Case("database", (*_SWEEP, "--db", "{tmp}/corrupted.sqlite"), "integrity check"),

@@ -1,8 +1,10 @@
 import json
 import sqlite3
+from pathlib import Path
 
 import pytest
 
+import diva
 import diva.study.runs.jobs as jobs
 import diva.study.runs.sweep as sweep
 from diva.study.runs.jobs import Job, friction_jobs, parse_frictions, parse_methods
@@ -145,3 +147,77 @@ def test_ray_backend_runs_a_tiny_sweep(tmp_path):
     rows = store.rows()
     store.close()
     assert sorted(r["seed"] for r in rows) == [0, 1] and all(r["success"] for r in rows)
+
+
+def test_a_version_1_store_is_read_as_it_is_and_upgraded_by_a_writer(tmp_path, fake):
+    from diva.study.runs import store as store_module
+
+    db = tmp_path / "v1.sqlite"
+    old = sqlite3.connect(db)  # a store as diva-rl wrote it before the oracle table
+    old.execute(store_module._RUNS)
+    old.execute(f"PRAGMA application_id={store_module.APPLICATION_ID}")
+    old.execute("PRAGMA user_version=1")
+    old.commit()
+    old.close()
+    before = db.read_bytes()
+    reader = ResultStore(db, readonly=True)
+    assert reader.rows() == [] and reader.oracle_episodes("key", 0.01, (5, 5)) == {}
+    reader.close()
+    assert db.read_bytes() == before  # reading changed nothing
+    writer = ResultStore(db)
+    assert writer.connection.execute("PRAGMA user_version").fetchone()[0] == 2
+    writer.add_oracle("key", 0.01, (5, 5), [{"seed": 0, "steps": 90, "success": True}])
+    assert writer.oracle_episodes("key", 0.01, (5, 5)) == {
+        0: {"seed": 0, "steps": 90, "success": True}}
+    assert writer.oracle_episodes("key", 0.01, (7, 5)) == {}  # another grid: not that one
+    writer.close()
+
+
+def test_the_oracle_is_solved_once_and_read_back_after(tmp_path, fake, monkeypatch):
+    import diva.study.oracle as oracle
+
+    db = tmp_path / "runs.sqlite"
+    sweep.run_sweep(friction_jobs([0.0, 0.01], ["diva"], 3), db=db, n_jobs=1)
+    solved = []
+    real_solve = oracle.solve
+
+    def counted(friction, *grid, **kwargs):
+        solved.append(friction)
+        return real_solve(friction, *grid, **kwargs)
+
+    monkeypatch.setattr(oracle, "solve", counted)
+    first = write_report(db=db, out=tmp_path / "a", oracle=True, grid=(31, 25))
+    assert sorted(solved) == [0.0, 0.01]
+    write_report(db=db, out=tmp_path / "b", oracle=True, grid=(31, 25))
+    assert sorted(solved) == [0.0, 0.01]  # the second report solved nothing
+    a, b = (Path(first["table"]).read_text(), (tmp_path / "b" / "fig2_friction.md").read_text())
+    assert a.split("## Optimality ratio")[1] == b.split("## Optimality ratio")[1]
+    write_report(db=db, out=tmp_path / "c", oracle=True, grid=(33, 25))
+    assert len(solved) == 4  # another grid is another oracle
+    # A store whose oracle row was tampered with is refused in one line.
+    connection = sqlite3.connect(db)
+    connection.execute("UPDATE oracle SET steps = -3 WHERE seed = 1")
+    connection.commit()
+    connection.close()
+    with pytest.raises(diva.InvalidInputError, match="oracle row"):
+        write_report(db=db, out=tmp_path / "d", oracle=True, grid=(31, 25))
+
+
+def test_a_report_on_a_read_only_store_solves_the_oracle_and_stores_nothing(
+        tmp_path, fake, monkeypatch):
+    import diva.study.runs.report as report
+
+    db = tmp_path / "runs.sqlite"
+    sweep.run_sweep(friction_jobs([0.01], ["diva"], 2), db=db, n_jobs=1)
+    before = db.read_bytes()
+    # Not writable (as a read-only file or folder is to a user who is not root).
+    monkeypatch.setattr(report.os, "access", lambda path, mode: False)
+    lines = []
+    write_report(db=db, out=tmp_path / "out", oracle=True, grid=(31, 25), echo=lines.append)
+    assert "not stored" in lines[0] and db.read_bytes() == before
+    assert not Path(f"{db}-wal").exists()
+    from diva.study.oracle import model_hash
+
+    reader = ResultStore(db, readonly=True)
+    assert reader.oracle_episodes(model_hash(), 0.01, (31, 25)) == {}
+    reader.close()

@@ -283,7 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also recompute Fig. 1 (hill car fields and policies, friction "
                              "0.01) into the output folder")
     report.add_argument("--oracle", action="store_true",
-                        help="add optimality ratios against the value-iteration oracle")
+                        help="add optimality ratios against the value-iteration oracle "
+                             "(solved once per friction and grid and kept in the database, "
+                             "where it is writable)")
     report.add_argument("--no-sweep", action="store_true",
                         help="skip the sweep figure (no database needed)")
     return parser

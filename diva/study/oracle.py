@@ -13,6 +13,8 @@ steps from a start.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import os
 import time
 
@@ -27,6 +29,22 @@ from diva.evaluation import evaluate
 from diva.lookahead import GreedyPolicy
 
 TIME_LIMIT = 1000  # control steps
+ORACLE_VERSION = 1  # raised whenever `solve` or `optimal_episodes` would answer otherwise
+
+
+def model_hash() -> str:
+    """What the oracle's answers depend on besides the friction and the grid, as 16 hex
+    digits: the hill car's MJCF, its control step and actions, the time limit, this
+    module's version and MuJoCo's (a stored answer is reused only under the same hash)."""
+    from diva.tasks.hill_car import get_model_and_assets
+
+    env = tasks.load("hill_car", "reach_top")
+    text = json.dumps({"mjcf": get_model_and_assets()[0], "dt": env.control_timestep(),
+                       "actions": {name: [float(c) for c in control]
+                                   for name, control in env.task.actions.items()},
+                       "time_limit": TIME_LIMIT, "oracle": ORACLE_VERSION,
+                       "mujoco": mujoco.__version__}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 @dataclasses.dataclass

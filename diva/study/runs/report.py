@@ -1,5 +1,6 @@
 """`diva report`: the friction sweep's figure (Fig. 2) and table from the results database."""
 
+import os
 from collections import defaultdict
 from pathlib import Path
 
@@ -103,13 +104,32 @@ def markdown_table(stats: dict) -> str:
     return head + "".join(lines)
 
 
-def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False) -> str:
-    """Mean optimality ratio (steps / the oracle's optimal steps from the run's start) per
-    method and friction, over the runs that reached the goal (with `progress`, the
-    frictions solved so far on stderr)."""
-    from tqdm.auto import tqdm
+def optimal_steps(friction: float, grid: tuple[int, int], seeds: int,
+                  store: ResultStore | None = None) -> dict[int, dict]:
+    """The oracle's optimal episodes from the valley starts of seeds ``0 .. seeds - 1``
+    (``{seed: {"seed", "steps", "success"}}``): read from `store` where it holds them for
+    this model, friction and grid, else solved (value iteration) and, if `store` is
+    writable, stored there for the next report."""
+    from diva.study.oracle import model_hash, optimal_episodes, solve
 
-    from diva.study.oracle import optimal_episodes, solve
+    key = model_hash()
+    stored = store.oracle_episodes(key, friction, grid) if store is not None else {}
+    if all(seed in stored for seed in range(seeds)):
+        return stored
+    found = {e["seed"]: {k: e[k] for k in ("seed", "steps", "success")}
+             for e in optimal_episodes(solve(friction, *grid), friction, episodes=seeds)}
+    if store is not None and not store.readonly:
+        store.add_oracle(key, friction, grid, found.values())
+    return found
+
+
+def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False,
+                     store: ResultStore | None = None) -> str:
+    """Mean optimality ratio (steps / the oracle's optimal steps from the run's start) per
+    method and friction, over the runs that reached the goal (the oracle's episodes
+    through `optimal_steps`, kept in `store`; with `progress`, the frictions done so far
+    on stderr)."""
+    from tqdm.auto import tqdm
 
     labels = sorted({series_label(r) for r in rows})
     frictions = sorted({r["friction"] for r in rows})
@@ -117,8 +137,7 @@ def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False) 
              "|---" * (2 + len(labels)) + "|\n"]
     for f in tqdm(frictions, desc="oracle per friction", disable=not progress):
         seeds = sorted({r["seed"] for r in rows if r["friction"] == f})
-        optimum = {e["seed"]: e for e in optimal_episodes(solve(f, *grid), f,
-                                                          episodes=max(seeds) + 1)}
+        optimum = optimal_steps(f, grid, max(seeds) + 1, store)
         reached = [optimum[s]["steps"] for s in seeds if optimum[s]["success"]]
         if not reached:
             lines.append(f"| {f:g} | unreachable | " + " | ".join("-" for _ in labels) + " |\n")
@@ -147,13 +166,32 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
     store = ResultStore(path, readonly=True)
     try:
         rows = store.rows(sweep) if jobs is None else store.job_rows(jobs, sweep)
+        if oracle:
+            store.check_oracle()  # every stored oracle row, before any work
     finally:
         store.close()
     if not rows:
         raise InvalidInputError(f"the database {str(path)!r} holds no runs of sweep {sweep!r}")
+    # The oracle's episodes are kept in the database: a writer only where one may write
+    # (SQLite's WAL needs the folder too), else they are solved and not kept.
+    keep = oracle and os.access(path, os.W_OK) and os.access(path.parent, os.W_OK)
     if echo is not None:
         echo(f"report: {len(rows)} runs of sweep {sweep!r} read from {path}"
-             + (" (and the oracle solved per friction, about a minute)" if oracle else ""))
+             + ("" if not oracle else " (the oracle: stored solutions, else solved per "
+                "friction and stored, about 30 s each)" if keep else
+                " (the oracle solved per friction, about 30 s each; the database is not "
+                "writable, so they are not stored)"))
+    optimality = ""
+    if oracle:
+        store = ResultStore(path, readonly=not keep)
+        try:
+            optimality = (
+                "\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from "
+                f"the same start (`diva.study.oracle`, grid {grid[0]} x {grid[1]}), mean over "
+                "the runs that reached the goal (their count in brackets).\n\n"
+                + optimality_table(rows, grid, progress, store))
+        finally:
+            store.close()
     stats = sweep_statistics(rows)
     out = Path(out)
     marks = {m: significant_frictions(stats, m) for m in ("diva", "diva-mf", "diva-iter")}
@@ -166,9 +204,5 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
         "# Friction sweep (Fig. 2)\n\n"
         f"Made by `{command}` from {len(rows)} runs. Steps to the "
         "goal per run; a failed run counts as the time limit (1,000 steps). Two-sided "
-        "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats)
-        + ("\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from the "
-           f"same start (`diva.study.oracle`, grid {grid[0]} x {grid[1]}), mean over the runs "
-           "that reached the goal (their count in brackets).\n\n"
-           + optimality_table(rows, grid, progress) if oracle else ""))
+        "Mann-Whitney U test on the runs' steps.\n\n" + markdown_table(stats) + optimality)
     return {"figure": str(figure), "table": str(table), "runs": len(rows)}

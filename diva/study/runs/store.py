@@ -1,5 +1,10 @@
 """The SQLite store of finished runs (`ResultStore`), and the one place a database is checked.
 
+Two tables: ``runs`` (one row per finished run, keyed by configuration hash and seed) and
+``oracle`` (the hill-car oracle's optimal episodes, keyed by model hash, friction, grid
+and seed, so a report solves value iteration once). Schema version 1, ``runs`` alone, is
+read as it is and gains ``oracle`` when a writer opens it.
+
 A database is decided on before anything opens it for writing: `inspect` reads it as it
 stands, without changing a byte of it or leaving a file beside it (read-only and
 ``immutable`` where no journal or ``-wal`` file exists, else a private copy of the file and
@@ -27,8 +32,8 @@ from diva.errors import InvalidInputError
 
 DEFAULT_DB = "diva-sweeps.sqlite"
 APPLICATION_ID = 0x44495641  # "DIVA": PRAGMA application_id of our databases
-SCHEMA_VERSION = 1  # PRAGMA user_version: the `runs` table below
-_SCHEMA = """
+SCHEMA_VERSION = 2  # PRAGMA user_version: the `runs` and `oracle` tables below
+_RUNS = """
 CREATE TABLE IF NOT EXISTS runs (
     config_hash TEXT NOT NULL,
     seed INTEGER NOT NULL,
@@ -45,30 +50,48 @@ CREATE TABLE IF NOT EXISTS runs (
     PRIMARY KEY (config_hash, seed)
 )
 """
+# The hill-car oracle's optimal episodes, solved once per model, friction and grid (a
+# rerun's report reads them instead of solving value iteration again).
+_ORACLE = """
+CREATE TABLE IF NOT EXISTS oracle (
+    model_hash TEXT NOT NULL,
+    friction REAL NOT NULL,
+    grid TEXT NOT NULL,
+    seed INTEGER NOT NULL,
+    steps INTEGER NOT NULL,
+    success INTEGER NOT NULL,
+    PRIMARY KEY (model_hash, friction, grid, seed)
+)
+"""
+# Schema version 1 (runs only) is read as it is and upgraded by the first writer.
+_SCHEMAS = {1: (_RUNS,), 2: (_RUNS, _ORACLE)}
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _JOURNALS = ("-wal", "-journal")  # files SQLite would replay or roll back on opening
 MAX_SEED = 2**31 - 1
 
 
 def _schema_of(connection: sqlite3.Connection) -> tuple:
-    """Every object of the schema (type, name, table) and the columns of `runs` (name,
-    declared type, not-null, primary-key position)."""
+    """Every object of the schema (type, name, table) and the columns of `runs` and
+    `oracle` (name, declared type, not-null, primary-key position)."""
     objects = tuple(sorted(connection.execute(
         "SELECT type, name, tbl_name FROM sqlite_master")))
-    columns = tuple((*row[1:4], row[5])
-                    for row in connection.execute("PRAGMA table_info(runs)"))
+    columns = tuple(tuple((*row[1:4], row[5])
+                          for row in connection.execute(f"PRAGMA table_info({table})"))
+                    for table in ("runs", "oracle"))
     return objects, columns
 
 
-def _our_schema() -> tuple:
+def _our_schema(version: int) -> tuple:
     connection = sqlite3.connect(":memory:")
-    connection.execute(_SCHEMA)
+    for table in _SCHEMAS[version]:
+        connection.execute(table)
     schema = _schema_of(connection)
     connection.close()
     return schema
 
 
-OUR_SCHEMA = _our_schema()
+OUR_SCHEMAS = {version: _our_schema(version) for version in _SCHEMAS}
+OUR_SCHEMA = OUR_SCHEMAS[SCHEMA_VERSION]
 
 
 def _regular_file(where: str, path: Path) -> None:
@@ -193,13 +216,14 @@ def inspect(path: Path, readonly: bool) -> _Snapshot | None:
         snapshot.close()
         raise
     names = [f"{kind} {name}" for kind, name, _ in objects]
-    if app_id == APPLICATION_ID and version != SCHEMA_VERSION:
+    ours = (objects, columns) in OUR_SCHEMAS.values()
+    if app_id == APPLICATION_ID and version not in OUR_SCHEMAS:
         problem = (f"is a diva-rl database of schema version {version}; this diva-rl reads "
-                   f"version {SCHEMA_VERSION}")
-    elif app_id == APPLICATION_ID and (objects, columns) != OUR_SCHEMA:
+                   f"versions {', '.join(map(str, OUR_SCHEMAS))}")
+    elif app_id == APPLICATION_ID and (objects, columns) != OUR_SCHEMAS[version]:
         problem = (f"is marked as a diva-rl database but its schema differs from ours "
                    f"({', '.join(names) or 'empty'})")
-    elif app_id not in (0, APPLICATION_ID) or (objects and (objects, columns) != OUR_SCHEMA):
+    elif app_id not in (0, APPLICATION_ID) or (objects and not ours):
         problem = (f"is not a diva-rl results database (application_id {app_id}, "
                    f"{', '.join(names)}); refusing to use it")
     elif readonly and not objects:
@@ -208,6 +232,10 @@ def inspect(path: Path, readonly: bool) -> _Snapshot | None:
         return snapshot
     snapshot.close()
     raise InvalidInputError(f"{where} {problem}")
+
+
+def _grid_key(grid: tuple[int, int]) -> str:
+    return f"{int(grid[0])}x{int(grid[1])}"
 
 
 def _parsed_row(row: tuple) -> tuple[dict | None, str | None]:
@@ -267,7 +295,8 @@ class ResultStore:
             # can be written before any run starts.
             self.connection.execute("PRAGMA journal_mode=WAL")
             with self.connection:
-                self.connection.execute(_SCHEMA)
+                for table in _SCHEMAS[SCHEMA_VERSION]:  # a version-1 store gains `oracle`
+                    self.connection.execute(table)
                 self.connection.execute(f"PRAGMA application_id={APPLICATION_ID}")
                 self.connection.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
         except sqlite3.OperationalError as error:
@@ -323,6 +352,48 @@ class ResultStore:
                 del entry["config_hash"]
             rows.append(entry)
         return rows
+
+    def oracle_episodes(self, model_hash: str, friction: float,
+                        grid: tuple[int, int]) -> dict[int, dict]:
+        """The stored optimal episodes of the oracle on `grid`, ``{seed: {"seed", "steps",
+        "success"}}`` (empty where none are, or the store predates the table); raises
+        `InvalidInputError` naming the first malformed row."""
+        return self._oracle_rows(" WHERE model_hash = ? AND friction = ? AND grid = ?",
+                                 (model_hash, float(friction), _grid_key(grid)))
+
+    def check_oracle(self) -> None:
+        """Checks every stored oracle row (`InvalidInputError` naming the first bad one)."""
+        self._oracle_rows("", ())
+
+    def _oracle_rows(self, where: str, args: tuple) -> dict[int, dict]:
+        try:
+            if not self.connection.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' "
+                                           "AND name = 'oracle'").fetchone():
+                return {}
+            stored = self.connection.execute(
+                "SELECT rowid, seed, steps, success FROM oracle" + where, args).fetchall()
+        except sqlite3.DatabaseError as error:
+            raise InvalidInputError(f"--db {str(self.path)!r} cannot be read ({error})") \
+                from None
+        found = {}
+        for rowid, seed, steps, success in stored:
+            if (isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED
+                    or not isinstance(steps, int) or steps < 0 or success not in (0, 1)
+                    or isinstance(success, float)):
+                raise InvalidInputError(f"--db {str(self.path)!r}: oracle row {rowid} has seed "
+                                        f"{seed!r}, steps {steps!r}, success {success!r}")
+            found[seed] = {"seed": seed, "steps": steps, "success": bool(success)}
+        return found
+
+    def add_oracle(self, model_hash: str, friction: float, grid: tuple[int, int],
+                   episodes) -> None:
+        """Stores the oracle's optimal episodes (dicts with ``seed``, ``steps``,
+        ``success``) in one transaction."""
+        with self.connection:
+            self.connection.executemany(
+                "INSERT OR REPLACE INTO oracle VALUES (?,?,?,?,?,?)",
+                [(model_hash, float(friction), _grid_key(grid), int(e["seed"]),
+                  int(e["steps"]), int(bool(e["success"]))) for e in episodes])
 
     def job_rows(self, jobs, sweep: str) -> list[dict]:
         """The stored row of each job of `sweep`, in the jobs' order (without its key);
