@@ -3,7 +3,8 @@
     python benchmarks/recording_views.py FOLDER
 
 Writes ``FOLDER/<name>_<first|middle|last>.rrd`` for the demo (`diva demo`), the rank
-iterates (`diva hill-car --iterations 2`), the pendulum (`diva suite pendulum swingup`) and
+iterates (`diva hill-car --iterations 2`; and ``iterates_tab.rrd``, opening on the tab of
+every iterate), the pendulum (`diva suite pendulum swingup`) and
 the MuJoCo bicycle (`diva bicycle`, 2,000 steps). Each cut is the same run, its layout,
 utility and fields unchanged, with the episodes' per-step data kept up to that step (the
 recorders' `upto`): the viewer opens on a recording's last step, so a cut shows what its
@@ -47,6 +48,9 @@ def main(folder: Path) -> None:
     _episodic(folder, "demo", result, artifacts, record_hill_car)
     result, artifacts = hill_car_run(HillCarConfig(friction=0.01, iterations=2), record=True)
     _episodic(folder, "iterates", result, artifacts, record_hill_car)
+    # The same run opening on its second tab, every iterate's U and decisions.
+    print(record_hill_car(folder / "iterates_tab.rrd", result, artifacts, tab="iterates"),
+          file=sys.stderr)
     result, artifacts = suite_run(SuiteConfig(domain="pendulum", task="swingup", episodes=3),
                                   record=True)
     _episodic(folder, "pendulum", result, artifacts, record_suite)

@@ -51,6 +51,22 @@ def hill_car_run():  # (result, artifacts) of a small diva-mf run
     return hill_car.hill_car_run(config, record=True)
 
 
+def test_rank_iterates_have_a_tab_of_their_own():
+    from diva.viz.recording import TABS, _blueprint
+
+    for tab in TABS:
+        blueprint = _blueprint("hill car", "U", [], iterations=3, decisions=True, tab=tab)
+        layout, _ = blueprint.root_container.contents
+        _, tabs = layout.contents
+        assert [str(c.name) for c in tabs.contents] == list(TABS)
+        phase, iterates = tabs.contents
+        assert len(phase.contents) == 2  # the field and the decisions, readable in size
+        utilities, decisions = iterates.contents  # a row of U_k, a row of decisions
+        assert [str(v.name) for v in utilities.contents] == ["U_0", "U_1", "U_2"]
+        assert "+ /iterations/2/decisions" in [str(c) for c in decisions.contents[2].contents]
+        assert tabs.active_tab == TABS.index(tab)
+
+
 def test_a_recording_up_to_a_step_keeps_the_whole_runs_layout(hill_car_run, tmp_path,
                                                                 monkeypatch):
     import diva.viz.recording as recording

@@ -44,6 +44,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from matplotlib import colormaps
 
+from diva.errors import InvalidInputError
 from diva.viz.scene import log_body_poses, log_model, time_indexes
 
 ACTION_RGB = {"backward": (31, 119, 180), "neutral": (44, 160, 44), "forward": (214, 39, 40)}
@@ -122,12 +123,17 @@ def _actions_title(actions: tuple[str, ...]) -> str:
     return "action" + (f" ({named})" if 0 < len(actions) <= 9 else "")
 
 
+TABS = ("phase plane", "iterates")  # the right column's tabs with rank iteration
+
+
 def _blueprint(scene: str | None, phase: str | None, series: list[rrb.TimeSeriesView],
-               iterations: int = 0, decisions: bool = False) -> rrb.Blueprint:
+               iterations: int = 0, decisions: bool = False,
+               tab: str = TABS[0]) -> rrb.Blueprint:
     # Left: the 3D scene over the time series (a view per kind); right: the phase plane's
-    # field and, beside it in a view of their own (an overlay mixed the two colour maps),
-    # the decisions, each with the axes, the MSS and the episodes; then one small view per
-    # iterate.
+    # field and, under it in a view of their own (an overlay mixed the two colour maps),
+    # the decisions, each with the axes, the MSS and the episodes; with rank iteration, a
+    # second tab holds every iterate's U and decisions (in the same column they were too
+    # small to read), the viewer opening on `tab`.
     left = [rrb.Spatial3DView(origin="/world", name=scene)] if scene is not None else []
     left += series
     right = []
@@ -141,21 +147,24 @@ def _blueprint(scene: str | None, phase: str | None, series: list[rrb.TimeSeries
                 origin="/phase", name="greedy decisions (colour = action)",
                 time_ranges=_growing(),
                 contents=["+ /phase/decisions", "+ /phase/q_decisions", *shared]))
+    column = [rrb.Vertical(*right, name=TABS[0])] if right else []
     if iterations:
-        # Per rank-iteration iterate, two small views: U_k, and its greedy decisions (not
-        # one over the other: mixed, neither colour map reads).
+        # Per rank-iteration iterate, two views: U_k, and its greedy decisions (not one
+        # over the other: mixed, neither colour map reads).
         axes = ["+ /iterations/{k}/axes/**"]
-        for name, layers in (("U_{k}", ["+ /iterations/{k}/utility",
-                                          "+ /iterations/{k}/range"]),
-                             ("U_{k}: greedy decisions", ["+ /iterations/{k}/decisions"])):
-            right.append(rrb.Horizontal(*(
-                rrb.Spatial2DView(origin=f"/iterations/{k}", name=name.format(k=k),
-                                  contents=[c.format(k=k) for c in layers + axes])
-                for k in range(iterations))))
+        rows = [rrb.Horizontal(*(
+            rrb.Spatial2DView(origin=f"/iterations/{k}", name=name.format(k=k),
+                              contents=[c.format(k=k) for c in layers + axes])
+            for k in range(iterations)))
+            for name, layers in (("U_{k}", ["+ /iterations/{k}/utility",
+                                              "+ /iterations/{k}/range"]),
+                                 ("U_{k}: greedy decisions",
+                                  ["+ /iterations/{k}/decisions"]))]
+        column = [rrb.Tabs(*column, rrb.Vertical(*rows, name=TABS[1]),
+                           active_tab=TABS.index(tab))]
     # The 3D scene as tall as the series views together.
     shares = ([len(series)] if scene is not None else []) + [1] * len(series)
-    columns = [rrb.Vertical(*left, row_shares=shares)] + (
-        [rrb.Vertical(*right)] if right else [])
+    columns = [rrb.Vertical(*left, row_shares=shares), *column]
     return _with_panels(rrb.Horizontal(*columns))
 
 
@@ -324,11 +333,13 @@ def _until(episodes: list[dict], upto: int | None) -> list[dict]:
 
 
 def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90),
-                    upto: int | None = None) -> Path:
+                    upto: int | None = None, tab: str = TABS[0]) -> Path:
     """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
     artifacts (with `upto`, the episodes' steps up to that one only, the layout and the
     fields as for the whole run: the viewer, which opens on the last step, shows step
-    `upto`)."""
+    `upto`; with rank iteration, `tab` is the tab of `TABS` the viewer opens on)."""
+    if tab not in TABS:
+        raise InvalidInputError(f"tab must be one of {TABS}, got {tab!r}")
     history = getattr(artifacts, "history", None)
     shown = artifacts.episodes[:SHOWN]
     states = np.concatenate([e["states"] for e in shown]) if shown else np.zeros((0, 2))
@@ -338,7 +349,7 @@ def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90),
              ("action", _actions_title(names), [0, len(names) - 1] if len(actions) else None)]
     blueprint = _blueprint("hill car", "utility U, MSS, episodes",
                            series_views(kinds, len(shown)),
-                           iterations=len(history or ()), decisions=True)
+                           iterations=len(history or ()), decisions=True, tab=tab)
     with _stream(path, "diva_hill_car", blueprint) as recording:
         _log_hill_car(recording, result, artifacts, grid_shape, upto)
     return Path(path)
@@ -593,7 +604,7 @@ def _log_bicycle(recording, states, actions, dt, utility, config) -> None:
         values = utility(states_grid).reshape(grid.rows, grid.cols)
         _field(recording, values, ("tilt_rate", "tilt"), entity="bicycle/utility")
         log_axes(recording, "bicycle/utility", grid, ("tilt (rad)", "tilt rate (rad/s)"),
-                 values)
+                 values, ticks=3)  # a small view: 5 labels per axis ran together
 
 
 def bicycle_poses(env, policy, steps: int, seed: int = 0):
