@@ -282,31 +282,51 @@ def part_model_free(args, out):
     out(f"Model-free DIVA (`--method diva-mf`): the Qutility decides with no simulator. "
         f"{runs} runs of up to {steps:,} steps per row (seeds from {seed}); the utility "
         "whose gains rank the pairs is the model's default.\n\n" + HEADER)
-    rows = {
-        "randlov": [
-            ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
-            ("mirrored, each action held 3 steps (fast ranker: the mirror doubles the "
-             "constraints past the exact ranker's limit)",
-             dict(q_mirror=True, q_hold=3, q_ranker="fast")),
-            ("mirrored, held 3, 20,000 pairs of 15,000 transitions (fast ranker)",
-             dict(q_mirror=True, q_hold=3, pairs=20000, transitions=15000,
-                  q_ranker="fast")),
-        ],
-        "mujoco": [
-            ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
-            ("Qutility on (ω, ω̇), mirrored, held 5 (fast ranker)",
-             dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"),
-                  q_ranker="fast")),
-            ("Qutility on (ω, ω̇), mirrored, held 5, 20,000 pairs (fast ranker)",
-             dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"), pairs=20000,
-                  transitions=15000, q_ranker="fast")),
-        ],
-    }
     models = args.models.split(",")
     for model in models:
-        for label, change in rows[model]:
+        for label, change in MODEL_FREE_ROWS[model]:
             config = default_variant(model, method="diva-mf", steps=steps, **change)
             out(row(config, runs, seed, label=f"{model}, {label}"))
+
+
+def part_labels(args, out):
+    """Part 2 of the model-free decomposition: the rows of `part_model_free`, each with the
+    observed labels and with the noise-free (exact) ones, same seeds."""
+    runs, steps, seed = args.runs or 6, args.steps or 3000, 4000
+    out(f"Model-free DIVA with exact labels: each pair ranked by the noise-free gain from "
+        f"the simulator (`--q-labels exact`: every transition's outcome recomputed from its "
+        f"recorded full state without the rider's noise; the runs, the pairs and every "
+        f"random draw are those of the observed labels). {runs} runs of up to {steps:,} "
+        f"steps per row (seeds from {seed}), the rows of docs/bicycle_model_free.md.\n\n"
+        + HEADER)
+    for model in args.models.split(","):
+        for label, change in MODEL_FREE_ROWS[model]:
+            for labels in ("observed", "exact"):
+                config = default_variant(model, method="diva-mf", steps=steps,
+                                         q_labels=labels, **change)
+                out(row(config, runs, seed, label=f"{model}, {label}, {labels} labels"))
+
+
+MODEL_FREE_ROWS = {
+    "randlov": [
+        ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
+        ("mirrored, each action held 3 steps (fast ranker: the mirror doubles the "
+         "constraints past the exact ranker's limit)",
+         dict(q_mirror=True, q_hold=3, q_ranker="fast")),
+        ("mirrored, held 3, 20,000 pairs of 15,000 transitions (fast ranker)",
+         dict(q_mirror=True, q_hold=3, pairs=20000, transitions=15000,
+              q_ranker="fast")),
+    ],
+    "mujoco": [
+        ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
+        ("Qutility on (ω, ω̇), mirrored, held 5 (fast ranker)",
+         dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"),
+              q_ranker="fast")),
+        ("Qutility on (ω, ω̇), mirrored, held 5, 20,000 pairs (fast ranker)",
+         dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"), pairs=20000,
+              transitions=15000, q_ranker="fast")),
+    ],
+}
 
 
 def part_agreement(args, out):
@@ -366,7 +386,7 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
-                                         "diagnosis", "model-free", "agreement"))
+                                         "diagnosis", "model-free", "labels", "agreement"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--seconds", type=float, default=60.0,

@@ -99,22 +99,35 @@ def transitions_from_simulator(sim, reset, n: int, late: bool = False, step=None
 
 def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
                            terminated=None, max_length: int = 10_000, hold: int = 1,
-                           seed: int | np.random.Generator | None = 0) -> Transitions:
+                           seed: int | np.random.Generator | None = 0,
+                           exact=None) -> Transitions:
     """`n` consecutive transitions along runs of uniformly random actions: each run starts
     at ``reset(rng)`` and goes on until ``terminated()`` (e.g. a fall) or `max_length`
     actions; every action ``s_t -> s_t+1`` (late: ``-> s_t+2``, the next random action)
     is one transition. Each action is applied for `hold` control steps (its outcome is
     then the state `hold` steps later). Suits tasks whose random states would rarely be
-    κ-close (the bicycle)."""
+    κ-close (the bicycle).
+
+    `exact`: a noise-free simulator on the same state as `sim` (its buffers restore
+    `sim`'s states): each transition's outcome is then the one `exact` gives from the
+    recorded full state (the look-ahead's nominal leaf, without the task's noise) instead
+    of the observed one; the runs themselves, and every random draw, are unchanged."""
     n = check_int("n", n)
     hold = check_int("hold", hold)
     rng = np.random.default_rng(seed)
     step = sim.step if step is None else step
     states, actions = [], []
     rows: list[tuple] = []
+
+    def saved() -> np.ndarray:
+        buffer = sim.new_buffer()
+        sim.save(buffer)
+        return buffer
+
     while len(rows) < n:
         reset(rng)
         states, actions = [sim.state_vector()], []
+        buffers = [saved()] if exact is not None else None
         ended = False
         for _ in range(max_length):
             action = int(rng.integers(sim.n_actions))
@@ -125,12 +138,22 @@ def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
                     break
             actions.append(action)
             states.append(sim.state_vector())
+            if buffers is not None:
+                buffers.append(saved())
             if ended:
                 break
         horizon = 2 if late else 1
         for t in range(len(actions) - horizon + 1):
-            rows.append((states[t], actions[t], states[t + 1],
-                         actions[t + 1] if late else None, states[t + 2] if late else None))
+            following, final = states[t + 1], states[t + 2] if late else None
+            if exact is not None:
+                exact.restore(buffers[t])
+                exact.step(actions[t], hold)
+                following = exact.state_vector()
+                if late:
+                    exact.step(actions[t + 1], hold)
+                    final = exact.state_vector()
+            rows.append((states[t], actions[t], following,
+                         actions[t + 1] if late else None, final))
     rows = rows[:n]
     return Transitions(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
                        np.array([r[2] for r in rows]),

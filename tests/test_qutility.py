@@ -12,6 +12,7 @@ from diva.qutility import (
     model_based_agreement,
     order_by_gain,
     sample_transitions,
+    trajectory_transitions,
 )
 
 
@@ -135,3 +136,48 @@ def test_transitions_are_seeded_and_late_variant_has_two_actions():
 def test_bad_model_free_cli_values(args, message, cli_error):
     code, err = cli_error(args)
     assert code == 2 and message in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("late, hold", [(False, 3), (True, 1)])
+def test_exact_labels_are_the_noise_free_leaves_of_the_same_runs(late, hold):
+    from diva.tasks.randlov import RandlovBicycle
+
+    def transitions(exact: bool):
+        bike = RandlovBicycle(seed=3)
+
+        def reset(rng):
+            bike.state[:] = rng.uniform(-0.03, 0.03, 4)
+
+        return trajectory_transitions(bike, reset, 40, late=late, hold=hold, step=bike.act,
+                                      terminated=bike.fallen, seed=5,
+                                      exact=bike if exact else None)
+
+    observed, exact = transitions(False), transitions(True)
+    # The same runs: states and actions, every random draw, unchanged.
+    np.testing.assert_array_equal(observed.states, exact.states)
+    np.testing.assert_array_equal(observed.actions, exact.actions)
+    nominal = RandlovBicycle(seed=0)
+    for t in range(len(exact)):  # each outcome: the nominal model from the recorded state
+        nominal.state[:] = exact.states[t]
+        nominal.step(exact.actions[t], hold)
+        if late:
+            np.testing.assert_array_equal(exact.next_states[t], nominal.state)
+            nominal.step(exact.second_actions[t], hold)
+        np.testing.assert_array_equal(exact.outcomes[t], nominal.state)
+    assert not np.allclose(observed.outcomes, exact.outcomes)  # the rider's noise is gone
+
+
+def test_exact_labels_on_the_mujoco_bicycle_without_noise_are_the_observed_ones():
+    from diva.mss import set_start
+    from diva.simulator import MuJoCoSimulator
+
+    env = tasks.load("bicycle", "balance", {"noise": 0.0, "random": 0})
+    env.reset()
+    world = MuJoCoSimulator.from_env(env, through_task=True)
+    start = lambda rng: rng.uniform(-0.02, 0.02, 4)  # noqa: E731
+    found = [trajectory_transitions(world, lambda rng: set_start(env, start, rng), 12,
+                                    hold=2, terminated=lambda: env.task.fallen(env.physics),
+                                    seed=1, exact=exact)
+             for exact in (None, MuJoCoSimulator.from_env(env))]
+    np.testing.assert_array_equal(found[0].states, found[1].states)
+    np.testing.assert_allclose(found[1].next_states, found[0].next_states, atol=1e-9)

@@ -333,11 +333,13 @@ class MuJoCoBicycleTask(BicycleTask):
 
     def transitions(self, model_free):
         env = self.env
+        # Exact labels: the look-ahead's nominal simulator on the same physics.
+        exact = MuJoCoSimulator.from_env(env) if model_free.q_labels == "exact" else None
         with preserved(self.world) as sim:
             return trajectory_transitions(
                 sim, lambda rng: set_start(env, self.start, rng), model_free.transitions,
                 late=model_free.q_hold == 1, hold=model_free.q_hold,
-                terminated=lambda: env.task.fallen(env.physics), seed=self.rng)
+                terminated=lambda: env.task.fallen(env.physics), seed=self.rng, exact=exact)
 
     def episodes(self, policy, record, progress):
         (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed)
@@ -389,9 +391,11 @@ class RandlovTask(BicycleTask):
         def reset(rng):
             bike.state[:] = self.start(rng)
 
+        # Exact labels: the bike's own noise-free step (`act` adds the rider's noise).
         return trajectory_transitions(bike, reset, model_free.transitions,
                                       late=model_free.q_hold == 1, hold=model_free.q_hold,
-                                      step=bike.act, terminated=bike.fallen, seed=self.rng)
+                                      step=bike.act, terminated=bike.fallen, seed=self.rng,
+                                      exact=bike if model_free.q_labels == "exact" else None)
 
     def policy(self, utility, qutility, planning):
         return utility, qutility  # what `randlov_episode` acts on

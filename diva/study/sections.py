@@ -152,6 +152,11 @@ class ModelFree:
                                          "symmetry (actions reflected with the state)")
     q_ranker: str = config_field("exact", "diva-mf: the Qutility's ranker (fast: for many "
                                           "pairs)", choices=RANKERS)
+    q_labels: str = config_field("observed", "diva-mf: rank the pairs by the observed gain, "
+                                             "or by the noise-free (exact) one from the "
+                                             "simulator (a diagnosis: the labels without "
+                                             "the task's noise)",
+                                 choices=("observed", "exact"))
 
     def check(self) -> None:
         """Raises `InvalidInputError` for a non-positive q_gamma or q_C, or more pairs

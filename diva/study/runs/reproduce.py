@@ -87,6 +87,8 @@ class BicycleJob:
         """The full configuration of the run, without its seed."""
         params = dataclasses.asdict(self.bicycle_config())
         params["features"] = list(params["features"] or []) or None
+        if params["q_labels"] == "observed":
+            del params["q_labels"]  # runs from before the choice keep their keys
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
 
     def config_hash(self) -> str:
