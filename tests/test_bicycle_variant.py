@@ -1,5 +1,6 @@
 """The MuJoCo default variant, feature selection, recovery starts, the mirrored Qutility."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -137,3 +138,17 @@ def test_too_many_exact_constraints_are_refused_before_any_work(cli_error):
     assert code == 2 and "exact RankSVM" in err and "Traceback" not in err
     code, err = cli_error(["bicycle", "--rank-pairs", "3500"])  # mirrored: 7,000
     assert code == 2 and "--rank-pairs: 7,000 ranking constraints" in err
+
+
+def test_the_action_weight_reaches_the_qutility():
+    from diva.study.bicycle import fit_qutility
+
+    config = default_variant("randlov", method="diva-mf", transitions=400, pairs=300,
+                             steps=3)
+    learned = learn(config, 0)
+    shared = dataclasses.replace(config, q_action_scale=0.1)
+    fitted = [fit_qutility(c, learned.utility, np.random.default_rng(1))
+              for c in (config, shared)]
+    assert [q.action_scale for q in fitted] == [1.0, 0.1]
+    states = np.random.default_rng(2).uniform(-0.02, 0.02, (5, 4))
+    assert not np.allclose(fitted[0].q_values(states), fitted[1].q_values(states))

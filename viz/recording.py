@@ -105,7 +105,7 @@ def series_views(kinds: list[tuple], episodes: int,
 
 
 def _y_axis(values) -> rrb.ScalarAxis | None:
-    # The values' range and a margin (an integer series: its integers and half a step).
+    # The values' range and a margin (an integer series: 0.3, less than half a step).
     if values is None or np.size(values) == 0:
         return None
     values = np.asarray(values, dtype=float)

@@ -241,6 +241,7 @@ def fit_qutility(task: Task, model_free: ModelFree, utility) -> Qutility:
     transitions, keywords = task.qutility_data(model_free)
     qutility = Qutility(n_pairs=model_free.pairs, kappa=model_free.kappa,
                         gamma=model_free.q_gamma, C=model_free.q_C,
+                        action_scale=model_free.q_action_scale,
                         ranker=model_free.q_ranker, **keywords)
     return qutility.fit(transitions, utility)
 

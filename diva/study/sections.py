@@ -152,6 +152,9 @@ class ModelFree:
                                          "symmetry (actions reflected with the state)")
     q_ranker: str = config_field("exact", "diva-mf: the Qutility's ranker (fast: for many "
                                           "pairs)", choices=RANKERS)
+    q_action_scale: float = config_field(1.0, "diva-mf: weight of the action's one-hot in "
+                                              "the Qutility's kernel (large: one utility "
+                                              "per action; small: shared between actions)")
     q_labels: str = config_field("observed", "diva-mf: rank the pairs by the observed gain, "
                                              "or by the noise-free (exact) one from the "
                                              "simulator (a diagnosis: the labels without "
@@ -162,7 +165,7 @@ class ModelFree:
         """Raises `InvalidInputError` for a non-positive q_gamma or q_C, or more pairs
         than the transitions make (the κ-close ones among them are counted once the
         transitions are drawn)."""
-        _positive(self, "q_gamma", "q_C")
+        _positive(self, "q_gamma", "q_C", "q_action_scale")
         candidates = self.transitions * (self.transitions - 1) // 2
         if self.pairs > candidates:
             raise InvalidInputError(f"pairs {self.pairs:,} is more than the {candidates:,} "

@@ -87,8 +87,11 @@ class BicycleJob:
         """The full configuration of the run, without its seed."""
         params = dataclasses.asdict(self.bicycle_config())
         params["features"] = list(params["features"] or []) or None
+        # Runs from before these choices keep their keys.
         if params["q_labels"] == "observed":
-            del params["q_labels"]  # runs from before the choice keep their keys
+            del params["q_labels"]
+        if params["q_action_scale"] == 1.0:
+            del params["q_action_scale"]
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
 
     def config_hash(self) -> str:
