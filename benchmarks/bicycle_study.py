@@ -307,6 +307,65 @@ def part_labels(args, out):
                 out(row(config, runs, seed, label=f"{model}, {label}, {labels} labels"))
 
 
+def part_class(args, out):
+    """Part 3 of the model-free decomposition: the Qutility's function class on the best
+    observed-label row of each model, one change per row."""
+    runs, steps, seed = args.runs or 6, args.steps or 3000, 4000
+    out(f"The Qutility's function class, one change per row from each model's best row of "
+        f"docs/bicycle_model_free.md (mirrored, fast ranker, 5,000 pairs; Randløv held 3 on "
+        f"the 4-D state, MuJoCo held 5 on (ω, ω̇)). The kernel on (s, a) is the state's "
+        f"Gaussian times exp(-γ 2 s_a² [a ≠ b]) for the action weight s_a "
+        f"(`--q-action-scale`): at γ = 10 the default s_a = 1 makes that factor 2e-9, one "
+        f"utility per action; s_a = 0.3 gives 0.17 and 0.1 gives 0.82, shared between "
+        f"actions. {runs} runs of up to {steps:,} steps per row (seeds from {seed}).\n\n"
+        + HEADER)
+    bases = {"randlov": dict(q_mirror=True, q_hold=3, q_ranker="fast"),
+             "mujoco": dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"),
+                            q_ranker="fast")}
+    changes = {
+        "randlov": [("as docs/bicycle_model_free.md: one utility per action", {}),
+                    ("action weight 0.3", dict(q_action_scale=0.3)),
+                    ("action weight 0.1 (shared)", dict(q_action_scale=0.1)),
+                    ("input (ω, ω̇), the model-based default's", dict(
+                        q_features=("tilt", "tilt_rate"))),
+                    ("not mirrored", dict(q_mirror=False))],
+        "mujoco": [("as docs/bicycle_model_free.md: one utility per action", {}),
+                   ("action weight 0.3", dict(q_action_scale=0.3)),
+                   ("action weight 0.1 (shared)", dict(q_action_scale=0.1)),
+                   ("input: the 4-D state", dict(q_features=None)),
+                   ("not mirrored", dict(q_mirror=False))],
+    }
+    for model in args.models.split(","):
+        for label, change in changes[model]:
+            config = default_variant(model, method="diva-mf", steps=steps,
+                                     **{**bases[model], **change})
+            out(row(config, runs, seed, label=f"{model}, {label}"))
+
+
+def part_data(args, out):
+    """Part 4 of the model-free decomposition: the pairs' count on each model's best row of
+    the function-class table (`part_class`)."""
+    runs, steps, seed = args.runs or 6, args.steps or 3000, 4000
+    out(f"More pairs for the Qutility, on each model's best row of "
+        f"docs/bicycle_class.md (mirrored, fast ranker; Randløv held 3, MuJoCo held 5, both "
+        f"on the 4-D state), the transitions growing with the pairs (along random-control "
+        f"falls from the MSS start box). {runs} runs of up to {steps:,} steps per row "
+        f"(seeds from {seed}). On the MuJoCo bicycle 10^5 pairs would need about 60,000 "
+        f"transitions of 5 control steps per run (about 7 min of physics each at 1.4 ms "
+        f"per control step, docs/PERFORMANCE.md), so its table stops at 20,000.\n\n"
+        + HEADER)
+    sizes = {"randlov": ((5_000, 5_000), (20_000, 15_000), (100_000, 60_000)),
+             "mujoco": ((5_000, 5_000), (20_000, 15_000))}
+    for model in args.models.split(","):
+        hold = 3 if model == "randlov" else 5
+        for pairs, transitions in sizes[model]:
+            config = default_variant(model, method="diva-mf", steps=steps, q_mirror=True,
+                                     q_hold=hold, q_ranker="fast", q_features=None,
+                                     pairs=pairs, transitions=transitions)
+            out(row(config, runs, seed,
+                    label=f"{model}, {pairs:,} pairs of {transitions:,} transitions"))
+
+
 MODEL_FREE_ROWS = {
     "randlov": [
         ("the paper's (late variant, 5,000 pairs, κ 1 %)", dict()),
@@ -386,7 +445,8 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
-                                         "diagnosis", "model-free", "labels", "agreement"))
+                                         "diagnosis", "model-free", "labels", "class",
+                                         "data", "agreement"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--seconds", type=float, default=60.0,
