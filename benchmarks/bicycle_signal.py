@@ -44,12 +44,11 @@ def randlov_outcomes(state, action: int, hold: int, rng, draws: int):
     return nominal, np.array(noisy)
 
 
-def mujoco_outcomes(env, state, action: int, hold: int, rng, draws: int):
-    """As `randlov_outcomes`, on the MuJoCo bicycle: the look-ahead's nominal simulator,
-    and the environment's own path (the task's noise on each step)."""
+def mujoco_outcomes(env, sims, state, action: int, hold: int, rng, draws: int):
+    """As `randlov_outcomes`, on the MuJoCo bicycle: `sims` are the look-ahead's nominal
+    simulator and the environment's own path (the task's noise on each step)."""
     set_state = hook(env.task, "set_state")
-    nominal_sim = MuJoCoSimulator.from_env(env)
-    noisy_sim = MuJoCoSimulator.from_env(env, through_task=True)
+    nominal_sim, noisy_sim = sims
     env.task.random.seed(int(rng.integers(2**31)))
     with preserved(nominal_sim):
         set_state(env.physics, state)
@@ -67,6 +66,9 @@ def measure(model: str, out) -> None:
     config = default_variant(model)
     learned = learn(config, 0)
     utility = learned.utility.decision_function
+    sims = None if model == "randlov" else (MuJoCoSimulator.from_env(learned.env),
+                                            MuJoCoSimulator.from_env(learned.env,
+                                                                     through_task=True))
     rng = np.random.default_rng(SEED)
     starts = rng.uniform(-BOX, BOX, size=(STATES, 4))
     n_actions = 5
@@ -79,7 +81,8 @@ def measure(model: str, out) -> None:
                 if model == "randlov":
                     nominal, noisy = randlov_outcomes(state, a, hold, rng, DRAWS)
                 else:
-                    nominal, noisy = mujoco_outcomes(learned.env, state, a, hold, rng, DRAWS)
+                    nominal, noisy = mujoco_outcomes(learned.env, sims, state, a, hold, rng,
+                                                     DRAWS)
                 nominal_gain[a] = float(utility(nominal[None])[0]) - base
                 noisy_gain[a] = utility(noisy) - base
             ranked = np.sort(nominal_gain)

@@ -110,7 +110,7 @@ def _y_axis(values) -> rrb.ScalarAxis | None:
         return None
     values = np.asarray(values, dtype=float)
     lo, hi = float(np.min(values)), float(np.max(values))
-    if np.issubdtype(np.asarray(values).dtype, np.integer) or np.all(values == np.round(values)):
+    if np.all(values == np.round(values)):
         margin = 0.3
     else:
         margin = 0.05 * (hi - lo) or 0.5

@@ -13,6 +13,7 @@ steps from a start.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -32,6 +33,7 @@ TIME_LIMIT = 1000  # control steps
 ORACLE_VERSION = 1  # raised whenever `solve` or `optimal_episodes` would answer otherwise
 
 
+@functools.lru_cache(maxsize=1)  # fixed for the process: its model, code and MuJoCo
 def model_hash() -> str:
     """What the oracle's answers depend on besides the friction and the grid, as 16 hex
     digits: the hill car's MJCF, its control step and actions, the time limit, this

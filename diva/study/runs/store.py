@@ -234,6 +234,18 @@ def inspect(path: Path, readonly: bool) -> _Snapshot | None:
     raise InvalidInputError(f"{where} {problem}")
 
 
+def _is_seed(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int) and 0 <= value <= MAX_SEED
+
+
+def _is_steps(value) -> bool:
+    return isinstance(value, int) and value >= 0
+
+
+def _is_flag(value) -> bool:  # a stored bool: the integer 0 or 1 (not 1.0)
+    return value in (0, 1) and not isinstance(value, float)
+
+
 def _grid_key(grid: tuple[int, int]) -> str:
     return f"{int(grid[0])}x{int(grid[1])}"
 
@@ -244,11 +256,11 @@ def _parsed_row(row: tuple) -> tuple[dict | None, str | None]:
     _, method, friction, seed, steps, success, metrics, config, key, sweep = row
     if not all(isinstance(v, str) for v in (method, metrics, config, key, sweep)):
         return None, "holds a text column of another type"
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+    if not _is_seed(seed):
         return None, f"has seed {seed!r} (expected an integer in [0, {MAX_SEED}])"
-    if not isinstance(steps, int) or steps < 0:
+    if not _is_steps(steps):
         return None, f"has steps {steps!r} (expected an integer >= 0)"
-    if success not in (0, 1) or isinstance(success, float):
+    if not _is_flag(success):
         return None, f"has success {success!r} (expected 0 or 1)"
     if not isinstance(friction, (int, float)) or not math.isfinite(friction) or friction < 0:
         return None, f"has friction {friction!r} (expected a finite number >= 0)"
@@ -377,9 +389,7 @@ class ResultStore:
                 from None
         found = {}
         for rowid, seed, steps, success in stored:
-            if (isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED
-                    or not isinstance(steps, int) or steps < 0 or success not in (0, 1)
-                    or isinstance(success, float)):
+            if not (_is_seed(seed) and _is_steps(steps) and _is_flag(success)):
                 raise InvalidInputError(f"--db {str(self.path)!r}: oracle row {rowid} has seed "
                                         f"{seed!r}, steps {steps!r}, success {success!r}")
             found[seed] = {"seed": seed, "steps": steps, "success": bool(success)}
