@@ -3,6 +3,7 @@
     python benchmarks/planner_study.py swingups > docs/planning.md
     python benchmarks/planner_study.py cost    >> docs/planning.md
     python benchmarks/planner_study.py standing >> docs/planning.md
+    python benchmarks/planner_study.py widened >> docs/planning.md
 
 `swingups`: cartpole swingup and acrobot swingup, the same utility (the suite default:
 `diva suite DOMAIN swingup`, learned at seed 100) under the greedy held look-ahead and
@@ -12,21 +13,31 @@ command. `cost`: one planning step's wall time beside the raw cost of its sample
 horizon physics steps through `mujoco.rollout` alone, split into rollout, state vectors
 and utility, for 0 (calling thread), 1 and 2 rollout threads. `standing`: walker/stand
 and hopper/stand, DIVA with the sampling planner beside the same planner scoring the
-suite's reward, and the random policy.
+suite's reward, and the random policy. `widened`: the standing recipe with each sequence
+run to its length, zero-torque falls beside the random ones and the horizontal position
+left out of U, each change also taken back alone on the walker.
 """
 
 import argparse
+import dataclasses
 import platform
 import sys
 import time
 
 import mujoco
 import numpy as np
-from suite_study import command  # the same `diva suite` line the suite pages print
+from joblib import delayed
+from suite_study import _run, command  # the same `diva suite` line the suite pages print
 
 from diva.planning import SamplingPlanner
-from diva.study import pipeline
-from diva.study.suite import SuiteConfig, SuiteTask, make_suite_env, suite_run
+from diva.study import parallel, pipeline
+from diva.study.suite import (
+    SuiteConfig,
+    SuiteTask,
+    make_suite_env,
+    suite_run,
+    suite_state_names,
+)
 
 SWINGUPS = (("cartpole", "swingup"), ("acrobot", "swingup"))
 PLANNERS = ({"planner": "greedy"}, {"planner": "sampling"},
@@ -64,6 +75,9 @@ STANDING = (("walker", "stand"), ("hopper", "stand"))
 # the standing region is left; the sampling planner over 20 control steps.
 STAND = {"recipe": "goal", "random_mss": 100, "mss_length": 200, "planner": "sampling",
          "horizon": 20, "knots": 4}
+# Chosen on selection seeds 0-2 (3 episodes each) among sequence lengths 40, 60 and 120,
+# with and without the zero-torque falls and the left-right leg swap (docs/planning.md).
+WIDE = {"until": "length", "mss_length": 40, "neutral_mss": 10}
 
 
 def standing() -> str:
@@ -95,6 +109,51 @@ def standing() -> str:
             "Ten episodes, seeds 100-109, the suite's own starts (random joint angles, "
             "dropped); return = the suite's episode return; reached / held: the standing "
             "region entered at some step / occupied at the last step.\n\n"
+            "| command | return (mean ± sd) | reached / held | transitions DIVA used | "
+            "wall s |\n|---|---|---|---|---|\n" + "\n".join(rows) + "\n" + _machine())
+
+
+def _all_but(domain: str, task: str, left_out: str) -> tuple[str, ...]:
+    names = suite_state_names(make_suite_env(SuiteConfig(domain=domain, task=task)))
+    return tuple(name for name in names if name != left_out)
+
+
+def widened() -> str:
+    """The standing recipe widened: each sequence runs its length (the fall and what
+    follows it), zero-torque falls beside the random ones, the horizontal position left
+    out of U; each change taken back once on the walker."""
+    configs = []
+    for domain, task in STANDING:
+        kept = _all_but(domain, task, "rootx")
+        wide = SuiteConfig(domain=domain, task=task, seed=100,
+                           **{**STAND, **WIDE, "features": kept})
+        configs.append(wide)
+        if domain == "walker":
+            configs += [dataclasses.replace(wide, features=None),
+                        dataclasses.replace(wide, until="fall"),
+                        dataclasses.replace(wide, neutral_mss=0)]
+    for config in configs:
+        print(command(config), file=sys.stderr, flush=True)
+    rows = []
+    for config, result, wall in parallel(delayed(_run)(c) for c in configs):
+        s = result["summary"]
+        rows.append(f"| `{command(config)}` | {s['mean_return']:.0f} ± {s['sd_return']:.0f}"
+                    f" | {s['reached']}/{s['held']} | {result['transitions']:,} | "
+                    f"{wall:.0f} |")
+    return ("\n## The standing recipe widened\n\n"
+            "Made by `python benchmarks/planner_study.py widened` (its rows run two at a "
+            "time). The recipe above with three changes: each sequence runs its "
+            f"{WIDE['mss_length']} control steps (`--until length`: the fall and what "
+            "follows it, where the recipe above stopped each at leaving the standing "
+            "region, about 6 steps), "
+            f"{WIDE['neutral_mss']} zero-torque falls from perturbed standing poses "
+            "beside the 100 random-torque ones (`--neutral-mss`), and the horizontal "
+            "position `rootx` left out of U (`--features`: no standing value depends on it, "
+            "and the rankers scale each component to the range the sequences cover, so a "
+            "walker a few centimetres from where its sequences stood was far from every "
+            "support state). On the walker each change is also taken back alone. The same "
+            "planner, seeds and yardsticks as the table above (reward planner: walker "
+            "766 ± 345, hopper 11 ± 19; random: 143 ± 17, 3 ± 7).\n\n"
             "| command | return (mean ± sd) | reached / held | transitions DIVA used | "
             "wall s |\n|---|---|---|---|---|\n" + "\n".join(rows) + "\n" + _machine())
 
@@ -152,7 +211,7 @@ def _machine() -> str:
             f"{platform.python_version()}, MuJoCo {mujoco.__version__}.\n")
 
 
-PARTS = {"swingups": swingups, "cost": cost, "standing": standing}
+PARTS = {"swingups": swingups, "cost": cost, "standing": standing, "widened": widened}
 
 
 def main() -> None:

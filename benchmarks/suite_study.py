@@ -49,6 +49,8 @@ def command(config: SuiteConfig) -> str:
         flag = "--" + field.metadata.get("flag", field.name.replace("_", "-"))
         if isinstance(value, bool):
             parts.append(flag if value else "--no-" + flag[2:])
+        elif isinstance(value, tuple):
+            parts.append(f"{flag} {','.join(value)}")
         else:
             parts.append(f"{flag} {value:g}" if isinstance(value, float) else f"{flag} {value}")
     return " ".join(parts)

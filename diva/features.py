@@ -71,6 +71,11 @@ class FeatureUtility:
         return self.utility.decision_function(np.asarray(states, dtype=float)[...,
                                                                                self.indices])
 
+    @property
+    def n_constraints_(self) -> int:
+        """The wrapped ranker's ranking constraints (as a fitted ranker reports them)."""
+        return self.utility.n_constraints_
+
     def scaled_states(self, states) -> np.ndarray:
         """The selected components in the utility's scaled coordinates."""
         return self.utility.scaled_states(np.asarray(states, dtype=float)[..., self.indices])

@@ -1,6 +1,8 @@
 """The sampling planner: its rollouts are real steps, its warm start and seed are exact,
 its sizes are checked before any work."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -95,10 +97,12 @@ def test_walker_stand_runs_the_pipeline_with_the_sampling_planner_and_records(tm
     from diva.viz.recording import record_suite
 
     assert ("walker", "stand") in DECLARED
+    names = hook(tasks.load("walker", "stand").task, "state_names")
     config = SuiteConfig(domain="walker", task="stand", recipe="goal", random_mss=10,
                          mss_length=50, n_pairs=200, planner="sampling", horizon=4, knots=2,
-                         samples=4, episodes=1, seed=1)
-    result, artifacts = suite_run(config, record=True)
+                         samples=4, episodes=1, seed=1, features=names[:1] + names[2:])
+    result, artifacts = suite_run(config, record=True)  # U without rootx, recorded
+    assert result["utility"]["constraints"] > 0
     env = artifacts.env
     # Every MSS starts standing (and ends on leaving the standing region).
     standing = hook(env.task, "success")
@@ -142,3 +146,32 @@ def hook_state(env):
     from diva.hooks import hook
 
     return hook(env.task, "state_vector")(env.physics)
+
+
+def test_walker_goal_sequences_run_their_length_and_the_utility_ignores_left_out_features():
+    from diva.study import pipeline
+    from diva.study.suite import SuiteConfig, SuiteTask, make_suite_env, suite_state_names
+
+    common = dict(domain="walker", task="stand", recipe="goal", random_mss=4, mss_length=30,
+                  n_pairs=200, seed=3)
+    env = make_suite_env(SuiteConfig(**common))
+    names = suite_state_names(env)
+    short = SuiteTask(SuiteConfig(**common), env).sequences()
+    assert min(len(s) for s in short) < 30  # random torques leave the standing region
+    kept = tuple(n for n in names if n != "rootx")
+    config = SuiteConfig(**common, until="length", features=kept)
+    task = SuiteTask(config, env)
+    learned = pipeline.learn(task, config.ranking)
+    assert [len(s) for s in learned.sequences] == [30] * 4  # the fall and what follows
+    both = SuiteTask(dataclasses.replace(config, neutral_mss=2), env).sequences()
+    assert len(both) == 6  # the zero-torque falls added, the random ones unchanged
+    for a, b in zip(both, learned.sequences, strict=False):
+        np.testing.assert_array_equal(a, b)
+    assert learned.ranker.n_features_in_ == len(names) - 1
+    states = np.concatenate(learned.sequences)
+    moved = states.copy()
+    moved[:, names.index("rootx")] += 5.0  # walked 5 m on: the same value
+    u = learned.utility.decision_function(states)
+    np.testing.assert_array_equal(u, learned.utility.decision_function(moved))
+    assert np.ptp(u) > 0
+    assert learned.utility.n_constraints_ == learned.ranker.n_constraints_ > 0

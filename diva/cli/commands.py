@@ -74,9 +74,6 @@ def bicycle(args) -> int:
 
     base = bicycle_bases()["paper" if args.recipe == "paper" else args.model]
     changes = given(args, BicycleConfig, BICYCLE_FIXED)
-    for name in ("features", "q_features"):
-        if changes.get(name) == "all":
-            changes[name] = None
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()
     if args.rrd is not None:

@@ -166,9 +166,11 @@ def _checked_float(check):
 
 
 def given(args, config_class, skip: tuple[str, ...] = ()) -> dict:
-    """The config fields given on the command line."""
-    return {field.name: getattr(args, field.name) for field in dataclasses.fields(config_class)
-            if field.name not in skip and getattr(args, field.name) is not None}
+    """The config fields given on the command line (a features flag's ``all`` as None)."""
+    values = {field.name: getattr(args, field.name) for field in dataclasses.fields(config_class)
+              if field.name not in skip and getattr(args, field.name) is not None}
+    return {name: None if name.endswith("features") and value == "all" else value
+            for name, value in values.items()}
 
 
 def _add_backend_options(parser) -> None:

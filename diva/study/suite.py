@@ -22,6 +22,7 @@ from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, RewardPlanner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, policy_step, summarize
+from diva.features import feature_indices, select_symmetry
 from diva.hooks import hook
 from diva.iteration import Iterate, IterationSettings, Run
 from diva.mss import (
@@ -40,6 +41,7 @@ from diva.tasks.generic import factory_function
 from diva.tasks.suite import actuator_count, check_suite_task, hanging_state
 
 RECIPES = ("falls", "random", "goal")
+UNTIL = ("fall", "length")  # what ends a goal-recipe sequence
 STARTS = ("suite", "hanging")
 SUITE_METHODS = ("diva", "hand", "reward", "random", "neutral")
 # The hand controller's tasks (one actuator, a swing-up to upright at rest).
@@ -85,14 +87,24 @@ class SuiteConfig:
                                    "random sequence (recipe random; recipe goal: at most)",
                              minimum=2,
                              maximum=MAX_MSS_STATES)
+    until: str = _field("fall", "recipe goal: what ends a sequence: leaving the success "
+                                "region (fall), or its length (the fall and what follows "
+                                "it: a wider utility)", choices=UNTIL)
     push_length: int = _field(300, "states of each non-neutral constant-action sequence "
                                    "from near the target (0: the neutral fall only)",
                               minimum=0, maximum=MAX_MSS_STATES)
     random_mss: int = _field(20, "recipes random and goal: number of sequences",
                              maximum=MAX_MSS_STATES)
+    neutral_mss: int = _field(0, "recipe goal: zero-control sequences from goal states, "
+                                 "beside the random ones (the fall doing nothing)",
+                              minimum=0, maximum=MAX_MSS_STATES)
     perturbation: float = _field(0.01, "noise of the near-target start, in state units",
                                  check=lambda v: check_real("perturbation", v, 0.0,
                                                             MAX_PERTURBATION))
+    features: tuple[str, ...] | None = _field(
+        None, "state components the utility sees, comma list of the task's state names "
+        "(all: every one), e.g. all but a horizontal position no value depends on; the "
+        "planner simulates the full state")
     episodes: int = _field(10, "evaluation episodes (seeds seed .. seed + episodes - 1)",
                            maximum=MAX_RUNS)
     starts: str = _field("suite", "suite: the task's own initialize_episode; hanging: "
@@ -113,6 +125,9 @@ class SuiteConfig:
             raise InvalidInputError(f"starts 'hanging' is defined for {', '.join(HAND_DOMAINS)}"
                                     f" only, got {self.name}")
         check_iterations(self)
+        if self.recipe != "goal" and (self.until != "fall" or self.neutral_mss):
+            raise InvalidInputError(f"until and neutral_mss apply to recipe 'goal' only, "
+                                    f"not to recipe {self.recipe!r}")
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
         self.ranking.check()
@@ -129,7 +144,8 @@ class SuiteConfig:
         """The planner and the ranking constraints within bounds, with `n_actions`
         actions (3 per actuator, every combination); before any work."""
         self.planning.check(n_actions)
-        lengths = ([self.mss_length] * self.random_mss if self.recipe in ("random", "goal")
+        lengths = ([self.mss_length] * (self.random_mss + self.neutral_mss)
+                   if self.recipe in ("random", "goal")
                    else [self.mss_length]
                    + [self.push_length] * (n_actions - 1) * bool(self.push_length))
         check_constraint_count(constraint_count(lengths, self.constraints, self.n_pairs)
@@ -144,9 +160,16 @@ def suite_sequences(env, config: SuiteConfig, world: MuJoCoSimulator) -> list[np
                                 behaviour="random", start="random", **common)
     if config.recipe == "goal":
         success = hook(env.task, "success", needed_for="recipe 'goal'")
-        return murphy_sequences(env, n=config.random_mss, length=config.mss_length,
-                                behaviour="random", start="goal",
-                                stop_when=lambda physics: not success(physics), **common)
+        stop = None if config.until == "length" else (lambda physics: not success(physics))
+        sequences = murphy_sequences(env, n=config.random_mss, length=config.mss_length,
+                                     behaviour="random", start="goal", stop_when=stop,
+                                     **common)
+        if config.neutral_mss:  # their own seed: the random sequences stay as they were
+            sequences += murphy_sequences(env, n=config.neutral_mss,
+                                          length=config.mss_length, behaviour="neutral",
+                                          start="goal", stop_when=stop, simulator=world,
+                                          seed=np.random.default_rng((config.seed, 1)))
+        return sequences
     names, controls = action_table(env)
     neutral = neutral_action(names, controls)
     sequences = murphy_sequences(env, n=1, length=config.mss_length, behaviour=neutral,
@@ -206,7 +229,12 @@ class SuiteTask(pipeline.Task):
     def __init__(self, config: SuiteConfig, env):
         self.config, self.env, self.seed = config, env, config.seed
         self.event = event_kind(config)
-        self.symmetry = hook(env.task, "symmetry") if config.mirror else None
+        self.features = None
+        symmetry = hook(env.task, "symmetry") if config.mirror else None
+        if config.features is not None:
+            self.features = feature_indices(suite_state_names(env), config.features)
+            symmetry = select_symmetry(symmetry, self.features)
+        self.symmetry = symmetry
 
     def sequences(self):
         # The environment's own step, built here: a yardstick never needs it.
@@ -260,10 +288,16 @@ def make_suite_env(config: SuiteConfig):
     else:
         env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
     # A sampling plan's physics steps, with the task's own physics steps per control step.
+    feature_indices(suite_state_names(env), config.features)
     config.planning.check(len(action_table(env)[0]),
                           control.compute_n_steps(env.control_timestep(),
                                                   env.physics.timestep()))
     return env
+
+
+def suite_state_names(env) -> tuple[str, ...]:
+    """The names of the components of `env`'s state vector (its task's ``state_names``)."""
+    return tuple(hook(env.task, "state_names", needed_for="features"))
 
 
 def yardstick(env, config: SuiteConfig):
