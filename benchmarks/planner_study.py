@@ -4,6 +4,7 @@
     python benchmarks/planner_study.py cost    >> docs/planning.md
     python benchmarks/planner_study.py standing >> docs/planning.md
     python benchmarks/planner_study.py widened >> docs/planning.md
+    python benchmarks/planner_study.py two_actuators >> docs/planning.md
 
 `swingups`: cartpole swingup and acrobot swingup, the same utility (the suite default:
 `diva suite DOMAIN swingup`, learned at seed 100) under the greedy held look-ahead and
@@ -15,7 +16,9 @@ and utility, for 0 (calling thread), 1 and 2 rollout threads. `standing`: walker
 and hopper/stand, DIVA with the sampling planner beside the same planner scoring the
 suite's reward, and the random policy. `widened`: the standing recipe with each sequence
 run to its length, zero-torque falls beside the random ones and the horizontal position
-left out of U, each change also taken back alone on the walker.
+left out of U, the length and the features also taken back alone on the walker.
+`two_actuators`: reacher and point mass, the suite default utility under the greedy
+look-ahead and under predictive sampling.
 """
 
 import argparse
@@ -71,6 +74,33 @@ def swingups() -> str:
 
 
 STANDING = (("walker", "stand"), ("hopper", "stand"))
+TWO_ACTUATORS = (("reacher", "easy"), ("point_mass", "easy"))
+
+
+def two_actuators() -> str:
+    """Reacher and point mass (two actuators each): the suite default utility under the
+    greedy look-ahead and under predictive sampling, rows two at a time."""
+    configs = [SuiteConfig(domain=d, task=t, seed=100, **changes)
+               for d, t in TWO_ACTUATORS for changes in PLANNERS[:2]]
+    rows = []
+    for config, result, wall in parallel(delayed(_run)(c) for c in configs):
+        s = result["summary"]
+        steps = sum(e["steps"] for e in result["episodes"])
+        rows.append(f"| `{command(config)}` | {s['mean_return']:.0f} ± {s['sd_return']:.0f}"
+                    f" | {s['reached']}/{s['held']} | "
+                    f"{result['timings']['evaluate_s'] / steps * 1e3:.1f} | {wall:.0f} |")
+    return ("\n## Two actuators: reacher and point mass\n\n"
+            "Made by `python benchmarks/planner_study.py two_actuators` (rows two at a "
+            "time, so the per-decision times are shared-core times). The suite default "
+            "utility of each task (seed 100, docs/suite_tasks.md: the tasks' hooks from "
+            "the generic adapter) under the greedy held look-ahead (9 actions, each held 20 "
+            "steps) and under predictive sampling (the default sizes, scored by U at the "
+            "plan's end); ten episodes, seeds 100-109. The reward planner of "
+            "docs/suite_tasks.md returns 986 (reacher) and 816 (point mass).\n\n"
+            "| command | return (mean ± sd) | reached / held | ms per decision | wall s |\n"
+            "|---|---|---|---|---|\n" + "\n".join(rows) + "\n" + _machine())
+
+
 # The standing recipe: random torques from perturbed standing poses, each sequence until
 # the standing region is left; the sampling planner over 20 control steps.
 STAND = {"recipe": "goal", "random_mss": 100, "mss_length": 200, "planner": "sampling",
@@ -121,7 +151,7 @@ def _all_but(domain: str, task: str, left_out: str) -> tuple[str, ...]:
 def widened() -> str:
     """The standing recipe widened: each sequence runs its length (the fall and what
     follows it), zero-torque falls beside the random ones, the horizontal position left
-    out of U; each change taken back once on the walker."""
+    out of U; the first and the last taken back alone on the walker."""
     configs = []
     for domain, task in STANDING:
         kept = _all_but(domain, task, "rootx")
@@ -130,8 +160,7 @@ def widened() -> str:
         configs.append(wide)
         if domain == "walker":
             configs += [dataclasses.replace(wide, features=None),
-                        dataclasses.replace(wide, until="fall"),
-                        dataclasses.replace(wide, neutral_mss=0)]
+                        dataclasses.replace(wide, until="fall")]
     for config in configs:
         print(command(config), file=sys.stderr, flush=True)
     rows = []
@@ -151,7 +180,8 @@ def widened() -> str:
             "position `rootx` left out of U (`--features`: no standing value depends on it, "
             "and the rankers scale each component to the range the sequences cover, so a "
             "walker a few centimetres from where its sequences stood was far from every "
-            "support state). On the walker each change is also taken back alone. The same "
+            "support state). On the walker the length and the features are also taken back "
+            "alone. The same "
             "planner, seeds and yardsticks as the table above (reward planner: walker "
             "766 ± 345, hopper 11 ± 19; random: 143 ± 17, 3 ± 7).\n\n"
             "| command | return (mean ± sd) | reached / held | transitions DIVA used | "
@@ -211,7 +241,8 @@ def _machine() -> str:
             f"{platform.python_version()}, MuJoCo {mujoco.__version__}.\n")
 
 
-PARTS = {"swingups": swingups, "cost": cost, "standing": standing, "widened": widened}
+PARTS = {"swingups": swingups, "cost": cost, "standing": standing, "widened": widened,
+         "two_actuators": two_actuators}
 
 
 def main() -> None:
