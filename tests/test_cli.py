@@ -93,3 +93,19 @@ def test_long_commands_show_progress_on_stderr_under_json(args, progress, tmp_pa
     assert code == 0, err
     json.loads(out)  # stdout: exactly one JSON object
     assert progress in err and "/" in err.split(progress, 1)[1]  # a bar: done/total
+
+
+@pytest.mark.parametrize("error", ["worker", "memory"])
+def test_a_killed_worker_or_no_memory_is_one_line_and_no_result(error, monkeypatch, capsys):
+    from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+    from diva import cli
+
+    def run_out(args):
+        raise TerminatedWorkerError("SIGKILL(-9)") if error == "worker" else MemoryError()
+
+    monkeypatch.setitem(cli.COMMANDS, "bicycle", run_out)
+    assert cli.main(["bicycle", "--runs", "1"]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.splitlines()) == 1
+    assert "no result recorded" in captured.err and "Traceback" not in captured.err

@@ -9,6 +9,7 @@ logs to stderr; bad input exits 2 with one line, no traceback.
 import signal
 import sys
 import threading
+from concurrent.futures.process import BrokenProcessPool
 
 from diva.cli import commands
 from diva.cli.parsers import build_parser, values_with_a_dash
@@ -54,6 +55,12 @@ def _dispatch(args) -> int:
     except PhysicsDivergenceError as error:  # never recorded as a result
         print(f"diva: error: the simulation diverged, no result recorded: {error}",
               file=sys.stderr)
+        return 1
+    except (BrokenProcessPool, MemoryError) as error:  # the machine, not the input
+        what = ("a worker process was killed (most often for memory)"
+                if isinstance(error, BrokenProcessPool) else "out of memory")
+        print(f"diva: error: {what}, no result recorded; fewer --jobs or smaller sizes "
+              f"need less", file=sys.stderr)
         return 1
     except _Terminated:
         print("diva: terminated", file=sys.stderr)
