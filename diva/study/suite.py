@@ -287,9 +287,9 @@ def make_suite_env(config: SuiteConfig):
         config.check_sizes(len(action_table(env)[0]))
     else:
         env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
-    # A sampling plan's physics steps, with the task's own physics steps per control step.
     if config.features is not None:  # names known once the task is built
         feature_indices(suite_state_names(env), config.features)
+    # A sampling plan's physics steps, with the task's own physics steps per control step.
     config.planning.check(len(action_table(env)[0]),
                           control.compute_n_steps(env.control_timestep(),
                                                   env.physics.timestep()))
