@@ -32,6 +32,7 @@ import numpy as np
 from joblib import delayed
 from suite_study import _run, command  # the same `diva suite` line the suite pages print
 
+from diva.features import state_names
 from diva.planning import SamplingPlanner
 from diva.study import parallel, pipeline
 from diva.study.suite import (
@@ -39,7 +40,6 @@ from diva.study.suite import (
     SuiteTask,
     make_suite_env,
     suite_run,
-    suite_state_names,
 )
 
 SWINGUPS = (("cartpole", "swingup"), ("acrobot", "swingup"))
@@ -144,7 +144,7 @@ def standing() -> str:
 
 
 def _all_but(domain: str, task: str, left_out: str) -> tuple[str, ...]:
-    names = suite_state_names(make_suite_env(SuiteConfig(domain=domain, task=task)))
+    names = state_names(make_suite_env(SuiteConfig(domain=domain, task=task)).task)
     return tuple(name for name in names if name != left_out)
 
 

@@ -13,11 +13,13 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from diva.errors import InvalidInputError
+from diva.hooks import hook
 
 
 def state_names(task) -> tuple[str, ...]:
-    """The names of the components of `task`'s state vector (its ``state_names``)."""
-    names = getattr(task, "state_names", None)
+    """The names of the components of `task`'s state vector (its ``state_names``, its
+    own or its adapter's)."""
+    names = hook(task, "state_names")
     if names is None:
         raise InvalidInputError(f"{type(task).__name__} does not name its state components "
                                 "(state_names), so no features can be selected")

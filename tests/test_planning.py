@@ -149,13 +149,14 @@ def hook_state(env):
 
 
 def test_walker_goal_sequences_run_their_length_and_the_utility_ignores_left_out_features():
+    from diva.features import state_names
     from diva.study import pipeline
-    from diva.study.suite import SuiteConfig, SuiteTask, make_suite_env, suite_state_names
+    from diva.study.suite import SuiteConfig, SuiteTask, make_suite_env
 
     common = dict(domain="walker", task="stand", recipe="goal", random_mss=4, mss_length=30,
                   n_pairs=200, seed=3)
     env = make_suite_env(SuiteConfig(**common))
-    names = suite_state_names(env)
+    names = state_names(env.task)
     short = SuiteTask(SuiteConfig(**common), env).sequences()
     assert min(len(s) for s in short) < 30  # random torques leave the standing region
     kept = tuple(n for n in names if n != "rootx")

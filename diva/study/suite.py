@@ -22,7 +22,7 @@ from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, RewardPlanner
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, policy_step, summarize
-from diva.features import feature_indices, select_symmetry
+from diva.features import feature_indices, select_symmetry, state_names
 from diva.hooks import hook
 from diva.iteration import Iterate, IterationSettings, Run
 from diva.mss import (
@@ -232,7 +232,7 @@ class SuiteTask(pipeline.Task):
         self.features = None
         symmetry = hook(env.task, "symmetry") if config.mirror else None
         if config.features is not None:
-            self.features = feature_indices(suite_state_names(env), config.features)
+            self.features = feature_indices(state_names(env.task), config.features)
             symmetry = select_symmetry(symmetry, self.features)
         self.symmetry = symmetry
 
@@ -288,17 +288,12 @@ def make_suite_env(config: SuiteConfig):
     else:
         env = tasks.load(config.domain, config.task, task_kwargs={"random": config.seed})
     if config.features is not None:  # names known once the task is built
-        feature_indices(suite_state_names(env), config.features)
+        feature_indices(state_names(env.task), config.features)
     # A sampling plan's physics steps, with the task's own physics steps per control step.
     config.planning.check(len(action_table(env)[0]),
                           control.compute_n_steps(env.control_timestep(),
                                                   env.physics.timestep()))
     return env
-
-
-def suite_state_names(env) -> tuple[str, ...]:
-    """The names of the components of `env`'s state vector (its task's ``state_names``)."""
-    return tuple(hook(env.task, "state_names", needed_for="features"))
 
 
 def yardstick(env, config: SuiteConfig):
