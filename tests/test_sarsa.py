@@ -59,3 +59,40 @@ def test_sarsa_is_deterministic_and_exposes_its_values():
     np.testing.assert_array_equal(a.weights, b.weights)
     grid = a.value_grid(np.linspace(-1.2, 0.5, 5), np.linspace(-2, 2, 4))
     assert grid.shape == (4, 5) and np.all(grid <= 0.0)
+
+
+def test_sarsa_raw_steps_learn_what_the_environment_step_does():
+    learned = []
+    for raw in (True, False):
+        env = tasks.load("hill_car", "reach_top", {"friction": 0.02})
+        learned.append(SarsaLambda(env, SarsaConfig(episodes=6), seed=4).train(raw=raw))
+    assert learned[0].learning_curve == learned[1].learning_curve
+    np.testing.assert_array_equal(learned[0].weights, learned[1].weights)
+    assert learned[0].rng.random() == learned[1].rng.random()  # the same draws, too
+
+
+def test_sarsa_learns_what_it_learned_before_the_speed_changes():
+    # Recorded from the implementation before raw steps, the batched q-values and the
+    # tie draw without rng.choice (commit c5ba55f): the stored sweep's SARSA rows rest
+    # on these numbers staying put.
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+    learner = SarsaLambda(env, SarsaConfig(episodes=8), seed=3).train()
+    assert learner.learning_curve == [1000] * 7 + [558]
+    assert float(learner.weights.sum()) == -11080.641380966501
+    assert np.count_nonzero(learner.weights) == 1105
+
+
+def test_sarsa_tie_draw_is_the_draw_rng_choice_makes():
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+    learner = SarsaLambda(env, SarsaConfig(episodes=1), seed=9)
+    reference = np.random.default_rng(9)
+    state = np.array([-0.5, 0.0])
+    picks = set()
+    for ties in ([0.0, 0.0, 0.0], [0.0, -1.0, 0.0], [-1.0, 0.0, -1.0]):
+        learner.weights[learner.action_features(state)] = np.array(ties)[:, None] / 8
+        for _ in range(50):
+            best = np.flatnonzero(learner.q_values(state) == max(ties))
+            expected = int(reference.choice(best))
+            assert learner.act(state) == expected
+            picks.add(expected)
+    assert picks == {0, 1, 2}
