@@ -13,7 +13,8 @@ from diva.hooks import hook
 from diva.mss import set_start
 
 
-def _success_hook(env) -> Callable | None:
+def success_hook(env) -> Callable | None:
+    """``() -> bool``: the task's `success(physics)` on `env` now (None if it has none)."""
     success = hook(env.task, "success")
     return None if success is None else (lambda: bool(success(env.physics)))
 
@@ -61,49 +62,84 @@ def evaluate(env, policy: Callable, episodes: int = 1, seed: int = 0,
     """
     env = as_environment(env)
     episodes = check_int("episodes", episodes)
+    starts = checked_starts(starts, episodes)
+    _, controls = action_table(env)
+    success = success_hook(env)
+    results = []
+    for i in tqdm(range(episodes), desc="episodes", disable=not progress, leave=False):
+        time_step = begin_episode(env, start_of(starts, i), int(seed) + i)
+        log = EpisodeLog(env, success, record, getattr(policy, "continuous", False))
+        while not time_step.last():
+            action, time_step = policy_step(env, policy, controls, time_step)
+            log.add(action, time_step)
+        results.append(log.result(int(seed) + i, time_step))
+    return results
+
+
+def checked_starts(starts, episodes: int):
+    """`evaluate`'s `starts`, a sequence made a list of one start per episode."""
     if starts is not None and not callable(starts) and not isinstance(starts, str):
         starts = list(starts)
         if len(starts) != episodes:
             raise InvalidInputError(f"starts must give one start per episode ({episodes}), "
                                     f"got {len(starts)}")
-    continuous = bool(getattr(policy, "continuous", False))
-    _, controls = action_table(env)
-    success = _success_hook(env)
-    results = []
-    for i in tqdm(range(episodes), desc="episodes", disable=not progress, leave=False):
-        episode_seed = int(seed) + i
-        env.task.random.seed(episode_seed)
-        time_step = env.reset()
-        if starts is not None:
-            start = starts if callable(starts) or isinstance(starts, str) else starts[i]
-            set_start(env, start, np.random.default_rng(episode_seed))
-            time_step = dm_env.restart(env.task.get_observation(env.physics))
-        states = [state_vector(env)] if record else None
-        actions = []
-        total = 0.0
-        steps = 0
-        first_success = None
-        while not time_step.last():
-            action, time_step = policy_step(env, policy, controls, time_step)
-            total += float(time_step.reward or 0.0)
-            steps += 1
-            if first_success is None and success is not None and success():
-                first_success = steps
-            if record:
-                actions.append(action)
-                states.append(state_vector(env))
+    return starts
+
+
+def start_of(starts, i: int):
+    """Episode `i`'s start of `evaluate`'s (checked) `starts`."""
+    return starts if starts is None or callable(starts) or isinstance(starts, str) \
+        else starts[i]
+
+
+def begin_episode(env, start, episode_seed: int):
+    """Reseeds the task with `episode_seed`, resets `env`, sets `start` if given (a
+    state, a name or a callable, as `evaluate`'s `starts` holds them) and returns the
+    first time step."""
+    env.task.random.seed(episode_seed)
+    time_step = env.reset()
+    if start is not None:
+        set_start(env, start, np.random.default_rng(episode_seed))
+        time_step = dm_env.restart(env.task.get_observation(env.physics))
+    return time_step
+
+
+class EpisodeLog:
+    """What `evaluate` keeps of one episode: steps, return, the goal's first step and,
+    if `record`, its states and actions."""
+
+    def __init__(self, env, success, record: bool, continuous: bool = False):
+        self.env, self.success, self.continuous = env, success, bool(continuous)
+        self.states = [state_vector(env)] if record else None
+        self.actions = []
+        self.total, self.steps, self.first_success = 0.0, 0, None
+
+    def add(self, action, time_step) -> None:
+        """One control step: `action` taken, `time_step` returned."""
+        self.total += float(time_step.reward or 0.0)
+        self.steps += 1
+        if self.first_success is None and self.success is not None and self.success():
+            self.first_success = self.steps
+        if self.states is not None:
+            self.actions.append(action)
+            self.states.append(state_vector(self.env))
+
+    def result(self, episode_seed: int, time_step) -> dict:
+        """The episode's dict (`evaluate`'s Returns), after its last time step."""
         # A goal task without `success`: ended by termination (discount 0), not the limit.
+        success = self.success
         held = success() if success is not None else time_step.discount == 0.0
+        first_success = self.first_success
         if first_success is None and held:
-            first_success = steps
-        result = {"seed": episode_seed, "steps": steps, "success": held,
+            first_success = self.steps
+        result = {"seed": episode_seed, "steps": self.steps, "success": held,
                   "reached": first_success is not None, "first_success": first_success,
-                  "return": total}
-        if record:
-            result["states"] = np.array(states)
-            result["actions"] = np.array(actions, dtype=float if continuous else int)
-        results.append(result)
-    return results
+                  "return": self.total}
+        if self.states is not None:
+            result["states"] = np.array(self.states)
+            result["actions"] = np.array(self.actions,
+                                         dtype=float if self.continuous else int)
+        return result
 
 
 def summarize(episodes: list[dict]) -> dict:

@@ -73,6 +73,16 @@ class FeatureUtility:
         return self.utility.decision_function(np.asarray(states, dtype=float)[...,
                                                                                self.indices])
 
+    def grouped_decision_function(self, states, size: int) -> np.ndarray:
+        """`decision_function` of each `size` consecutive rows, bit for bit, in one call
+        where the wrapped ranker has `grouped_decision_function` (`diva.lockstep`)."""
+        states = np.asarray(states, dtype=float)
+        grouped = getattr(self.utility, "grouped_decision_function", None)
+        if grouped is not None:
+            return grouped(states[..., self.indices], size)
+        return np.concatenate([self.decision_function(states[i:i + size])
+                               for i in range(0, len(states), size)])
+
     @property
     def n_constraints_(self) -> int:
         """The wrapped ranker's ranking constraints (as a fitted ranker reports them)."""

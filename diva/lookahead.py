@@ -150,6 +150,7 @@ class GreedyPolicy:
     def __init__(self, env, utility, depth: int = 1, hold: int = 1,
                  simulator: Simulator | None = None, batched: bool = True):
         self.env = env = as_environment(env)
+        self.utility = utility  # as given (a ranker keeps its grouped scoring: diva.lockstep)
         self.simulator = simulator if simulator is not None else MuJoCoSimulator.from_env(env)
         self.lookahead = LookAhead(self.simulator, utility, depth=depth, hold=hold,
                                    batched=batched)

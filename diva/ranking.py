@@ -348,13 +348,48 @@ class RankSVM(BaseEstimator):
         if len(x) > rows:  # a large batch in slices: the kernel block stays bounded
             return np.concatenate([self.decision_function(x[i:i + rows])
                                    for i in range(0, len(x), rows)])
-        # The hot path of every look-ahead decision: few numpy calls on small arrays.
+        return self._utility(x, len(x))
+
+    def grouped_decision_function(self, states, size: int) -> np.ndarray:
+        """U of each row of `states` ``(n, d)``, n a multiple of `size`: bit for bit what
+        `decision_function` gives each `size` consecutive rows on their own (the BLAS
+        products are per group, as their results depend on the batch's shape), with the
+        elementwise work done once for all rows — the look-ahead leaves of episodes in
+        lockstep (`diva.lockstep`)."""
+        x = self._checked_states(states, "dual_coef_")
+        size = check_int("size", size)
+        if x.ndim != 2 or len(x) % size:
+            raise InvalidInputError(f"states must be (n, d) with n a multiple of {size}, "
+                                    f"got {x.shape}")
+        rows = max(1, _KERNEL_CHUNK // len(self.dual_coef_))
+        if size > rows:  # each group is sliced by `decision_function` itself
+            return np.concatenate([self.decision_function(x[i:i + size])
+                                   for i in range(0, len(x), size)])
+        rows -= rows % size
+        return np.concatenate([self._utility(x[i:i + rows], size)
+                               for i in range(0, len(x), rows)])
+
+    def _utility(self, x: np.ndarray, size: int) -> np.ndarray:
+        """U of the rows of `x`, the products taken `size` rows at a time (`size` =
+        ``len(x)``: the hot path of every look-ahead decision, few numpy calls on small
+        arrays)."""
         z = x * self.scale_factor_ - self._offset_scaled
-        sq = (z * z).sum(axis=1)[:, None] + self._sv_sq - 2.0 * (z @ self._sv_t)
+        if size == len(x):
+            cross = z @ self._sv_t
+        else:
+            cross = np.empty((len(x), len(self.dual_coef_)))
+            for i in range(0, len(x), size):
+                np.matmul(z[i:i + size], self._sv_t, out=cross[i:i + size])
+        sq = (z * z).sum(axis=1)[:, None] + self._sv_sq - 2.0 * cross
         np.maximum(sq, 0.0, out=sq)
         sq *= -self.gamma_
         np.exp(sq, out=sq)
-        return sq @ self.dual_coef_
+        if size == len(x):
+            return sq @ self.dual_coef_
+        out = np.empty(len(x))
+        for i in range(0, len(x), size):
+            np.matmul(sq[i:i + size], self.dual_coef_, out=out[i:i + size])
+        return out
 
     def _checked_states(self, states, fitted: str) -> np.ndarray:
         """`states` as float, one state (d,) or a batch (n, d) of the fitted width; raises

@@ -109,6 +109,8 @@ class MuJoCoSimulator:
         self._state_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
         self._state_fn = None if task is None else hook(task, "state_vector")
         self._states_fn = None if task is None else hook(task, "state_vectors")
+        # Leaf states straight from the rollout's qpos/qvel rows (no physics set per leaf).
+        self._reads_leaves = self._states_fn is not None or task is None
         # dm_control's legacy step finishes a step begun by the previous one, so it needs the
         # derived quantities of the current state; recompute them after a restore.
         self._forward_on_restore = bool(getattr(physics, "legacy_step", True))
@@ -165,39 +167,15 @@ class MuJoCoSimulator:
         call on the calling thread (no Python per leaf step). Bit-identical to
         ``save; step(a, hold); state_vector(); restore`` for each action (the warm-start
         is passed on; tests/test_speed.py)."""
-        if not self.batched:
-            raise InvalidInputError("held_leaves needs through_task=False and a task "
-                                    "state_vector (or no task)")
-        model, data, n = self._model, self._data, self.n_actions
-        steps = self.n_sub_steps * hold
-        if self._rollout is None or self._rollout[0] != steps:
-            size = mujoco.mj_stateSize(model, _ROLLOUT_STATE)
-            control_size = mujoco.mj_stateSize(model, _ROLLOUT_CONTROL)
-            controls = np.zeros((n, steps, control_size))
-            controls[:, :, :model.nu] = self.controls[:, None, :]  # ctrl comes first
-            self._rollout = (steps, rollout.Rollout(nthread=0), [mujoco.MjData(model)],
-                             [model] * n, np.empty((n, size)), np.empty((n, model.nv)),
-                             controls, np.empty(control_size), np.empty((n, steps, size)),
-                             self.new_buffer())
-        _, runner, scratch, models, start, warm, controls, applied, out, root = self._rollout
-        mujoco.mj_getState(model, data, start[0], _ROLLOUT_STATE)
-        start[1:] = start[0]
-        warm[:] = data.qacc_warmstart
-        mujoco.mj_getState(model, data, applied, _ROLLOUT_CONTROL)
-        controls[:, :, model.nu:] = applied[model.nu:]  # the applied forces, held as in `step`
-        t0 = float(start[0, 0])
-        if t0 < self._dt:
-            counts = self._counts(scratch[0])
-        runner.rollout(models, scratch, start, controls, control_spec=_ROLLOUT_CONTROL,
-                       skip_checks=True, nstep=steps, initial_warmstart=warm, state=out)
-        # As in `_advance`: an unstable leaf is reset by MuJoCo, so its time falls behind;
-        # from t < dt that would not show, so the warning counters are read there.
-        if (float(out[:, -1, 0].min()) < t0 + (steps - 0.5) * self._dt
-                or (t0 < self._dt and counts != self._counts(scratch[0]))):
-            raise PhysicsDivergenceError(
-                "MuJoCo reported an unstable simulation in the look-ahead and reset the data")
-        final = out[:, -1]  # (time, qpos, qvel, act, ...) of each leaf
-        if self._states_fn is not None or self.task is None:
+        if self._rollout is None or self._rollout.hold != hold:
+            self._rollout = LeafRollout(self, hold)
+        return self._rollout([self])
+
+    def _leaf_states(self, final: np.ndarray) -> np.ndarray:
+        """The state vectors of rollout end states `final` (full physics states) of this
+        simulator's model; the current state is left as it was."""
+        model, data = self._model, self._data
+        if self._reads_leaves:
             qpos = final[:, 1:1 + model.nq]
             qvel = final[:, 1 + model.nq:1 + model.nq + model.nv]
             leaves = (np.concatenate([qpos, qvel], axis=1) if self.task is None
@@ -205,14 +183,15 @@ class MuJoCoSimulator:
             if not math.isfinite(leaves.sum()):
                 raise PhysicsDivergenceError(f"non-finite leaf state vectors {leaves}")
             return leaves
+        root = self.new_buffer()
         self.save(root)
         leaves = None
-        for action in range(n):  # the task's state vector of each leaf's qpos/qvel/act
-            mujoco.mj_setState(model, data, final[action], _ROLLOUT_STATE)
-            state = self.state_vector()
+        for row, state in enumerate(final):  # the task's state vector of each leaf
+            mujoco.mj_setState(model, data, state, _ROLLOUT_STATE)
+            vector = self.state_vector()
             if leaves is None:
-                leaves = np.empty((n, state.shape[0]))
-            leaves[action] = state
+                leaves = np.empty((len(final), vector.shape[0]))
+            leaves[row] = vector
         self.restore(root)
         return leaves
 
@@ -251,3 +230,87 @@ class MuJoCoSimulator:
         if not math.isfinite(state.sum()):  # any NaN or inf makes the sum non-finite
             raise PhysicsDivergenceError(f"non-finite state vector {state}")
         return state
+
+
+class LeafRollout:
+    """Every action held `hold` control steps from the current states of several
+    simulators (copies of one task, e.g. the episodes of `diva.lockstep`), in one
+    `mujoco.rollout` call on the calling thread; each simulator's state is left as it
+    was. Each leaf is bit-identical to the simulator's own `held_leaves` (the rows of a
+    rollout are independent).
+
+    Args:
+      simulator: the template: a batched `MuJoCoSimulator` whose model, actions and
+        control step every simulator passed in shares.
+      hold: control steps each action is held.
+      capacity: the most simulators one call takes (the arrays are preallocated).
+    """
+
+    def __init__(self, simulator: MuJoCoSimulator, hold: int, capacity: int = 1):
+        if not simulator.batched:
+            raise InvalidInputError("held leaves need through_task=False and a task "
+                                    "state_vector (or no task)")
+        model, n = simulator._model, simulator.n_actions
+        self.hold, self.capacity = int(hold), int(capacity)
+        self._template = simulator
+        self._steps = steps = simulator.n_sub_steps * self.hold
+        rows = n * self.capacity
+        size = mujoco.mj_stateSize(model, _ROLLOUT_STATE)
+        control_size = mujoco.mj_stateSize(model, _ROLLOUT_CONTROL)
+        self._controls = np.zeros((rows, steps, control_size))
+        # ctrl comes first in the control state; the same action table for every simulator
+        self._controls[:, :, :model.nu] = np.tile(simulator.controls, (self.capacity, 1))[
+            :, None, :]
+        self._runner = rollout.Rollout(nthread=0)
+        self._scratch = [mujoco.MjData(model)]
+        self._start = np.empty((rows, size))
+        self._warm = np.empty((rows, model.nv))
+        self._applied = np.empty(control_size)
+        self._out = np.empty((rows, steps, size))
+        self._t0 = np.empty(rows)
+
+    def __call__(self, simulators) -> np.ndarray:
+        """State vectors ``(len(simulators) * n_actions, d)``: each simulator's leaves in
+        action order, simulator after simulator."""
+        template = self._template
+        n, count = template.n_actions, len(simulators)
+        if not 1 <= count <= self.capacity:
+            raise InvalidInputError(f"{count} simulators for a rollout of {self.capacity}")
+        rows, nu, dt = n * count, template._model.nu, template._dt
+        start, warm, controls = self._start[:rows], self._warm[:rows], self._controls[:rows]
+        out, t0, applied = self._out[:rows], self._t0[:rows], self._applied
+        models = []
+        for i, sim in enumerate(simulators):
+            block = slice(i * n, (i + 1) * n)
+            mujoco.mj_getState(sim._model, sim._data, start[i * n], _ROLLOUT_STATE)
+            start[i * n + 1:(i + 1) * n] = start[i * n]
+            warm[block] = sim._data.qacc_warmstart
+            mujoco.mj_getState(sim._model, sim._data, applied, _ROLLOUT_CONTROL)
+            controls[block, :, nu:] = applied[nu:]  # the applied forces, held as in `step`
+            models += [sim._model] * n
+        t0[:] = start[:, 0]
+        early = float(t0.min()) < dt
+        if early:
+            counts = template._counts(self._scratch[0])
+        self._runner.rollout(models, self._scratch, start, controls,
+                             control_spec=_ROLLOUT_CONTROL, skip_checks=True,
+                             nstep=self._steps, initial_warmstart=warm, state=out)
+        # As in `_advance`: an unstable leaf is reset by MuJoCo, so its time falls behind;
+        # from t < dt that would not show, so the warning counters are read there.
+        if (np.any(out[:, -1, 0] < t0 + (self._steps - 0.5) * dt)
+                or (early and counts != template._counts(self._scratch[0]))):
+            raise PhysicsDivergenceError(
+                "MuJoCo reported an unstable simulation in the look-ahead and reset the data")
+        final = out[:, -1]  # (time, qpos, qvel, act, ...) of each leaf
+        if template._reads_leaves:
+            # One call for every row: the task's state_vectors reads each row's qpos/qvel
+            # alone and the model's constants, which copies of one task share.
+            return template._leaf_states(final)
+        leaves = None
+        for i, sim in enumerate(simulators):
+            part = sim._leaf_states(final[i * n:(i + 1) * n])
+            if leaves is None:
+                leaves = part if count == 1 else np.empty((rows, part.shape[1]))
+            if count > 1:
+                leaves[i * n:(i + 1) * n] = part
+        return leaves

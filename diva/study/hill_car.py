@@ -11,8 +11,9 @@ import dataclasses
 
 from diva import tasks
 from diva.checks import check_real
-from diva.evaluation import evaluate, summarize
+from diva.evaluation import summarize
 from diva.iteration import Iterate, Run
+from diva.lockstep import evaluate_policy
 from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, murphy_sequences
 from diva.qutility import sample_transitions
@@ -107,8 +108,9 @@ class HillCarTask(pipeline.Task):
                                 start=c.start, seed=c.seed, simulator=self.world)
 
     def greedy_runs(self, utility, count, seed, start):
-        done = evaluate(self.env, GreedyPolicy(self.env, utility, depth=self.config.depth),
-                        episodes=count, seed=seed, record=True, starts=start)
+        done = evaluate_policy(self.env, GreedyPolicy(self.env, utility,
+                                                      depth=self.config.depth),
+                               episodes=count, seed=seed, record=True, starts=start)
         return [Run(e["states"][: e["first_success"] + 1], True) if e["reached"]
                 else Run(e["states"], False) for e in done]
 
@@ -119,8 +121,8 @@ class HillCarTask(pipeline.Task):
                              "random_state": self.seed}
 
     def episodes(self, policy, record, progress):
-        return evaluate(self.env, policy, episodes=self.config.episodes, seed=self.seed,
-                        record=record, progress=progress)
+        return evaluate_policy(self.env, policy, episodes=self.config.episodes,
+                               seed=self.seed, record=record, progress=progress)
 
 
 def iterate_hill_car_utility(env, config: HillCarConfig, ranker, sequences,

@@ -26,7 +26,7 @@ from mujoco import rollout
 from diva import tasks
 from diva.checks import check_int
 from diva.errors import InvalidInputError
-from diva.evaluation import evaluate
+from diva.lockstep import evaluate_policy
 from diva.lookahead import GreedyPolicy
 
 TIME_LIMIT = 1000  # control steps
@@ -176,8 +176,8 @@ def optimal_episodes(oracle: Oracle, friction: float, episodes: int = 20,
         # Reaching the goal in the look-ahead step beats everything.
         return np.where(states[:, 0] >= goal, 1.0, oracle.utility(states))
 
-    return evaluate(env, GreedyPolicy(env, utility), episodes=episodes, seed=seed,
-                    record=True)
+    return evaluate_policy(env, GreedyPolicy(env, utility), episodes=episodes, seed=seed,
+                           record=True)
 
 
 def parse_grid(text: str) -> tuple[int, int]:
