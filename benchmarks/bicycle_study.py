@@ -7,6 +7,7 @@
     python benchmarks/bicycle_study.py diagnosis > docs/bicycle_diagnosis.md
     python benchmarks/bicycle_study.py model-free > docs/bicycle_model_free.md
     python benchmarks/bicycle_study.py agreement > docs/bicycle_agreement.md
+    python benchmarks/bicycle_study.py hold      > docs/bicycle_hold.md
 
 Every run learns its own utility from fresh MSS (seeded by the run's seed) and balances
 for up to `--steps` control steps. Each part uses its own seed block, none of which was
@@ -388,6 +389,55 @@ MODEL_FREE_ROWS = {
 }
 
 
+# The default (hold 5) on the same seeds, as its own pages measured them: seeds
+# 1000-1019 of docs/bicycle_default.md's 100 runs (the one fall there is seed 1089) and
+# the MuJoCo rows of docs/bicycle_recovery.md.
+DEFAULT_HOLD_COUNTS = {0.0: ("20/20", "docs/bicycle_default.md"),
+                       2.0: ("11/20", "docs/bicycle_recovery.md"),
+                       4.0: ("4/20", "docs/bicycle_recovery.md"),
+                       6.0: ("2/20", "docs/bicycle_recovery.md")}
+
+
+def part_hold(args, out):
+    """Issue 27's cheaper look-ahead: the MuJoCo default with each action held 3 control
+    steps (75 physics steps per decision instead of 125) against the default's balance
+    and recovery counts on the same seeds."""
+    runs, steps = args.runs or 20, args.steps or 30000
+    files = args.from_json.split(",") if args.from_json else [None] * 4
+    kept = []
+    if len(files) != 4:
+        raise SystemExit("hold: --from-json takes 4 files (upright, 2°, 4°, 6°)")
+    out("The MuJoCo default with a 3-step hold (`--hold 3`) on the default's own seed "
+        f"blocks ({runs} runs per row, {steps:,} steps): upright from seed 1000, each "
+        "initial tilt from seed 3000. The default's counts on the same seeds come from "
+        "the page named beside them; wall s is the row's wall clock (the files were made "
+        "with `--jobs 1`, one worker; the results do not depend on the workers).\n\n"
+        "| start | hold 3 balanced | hold 3 median steps | wall s | command | default "
+        "(hold 5) balanced |\n|---|---|---|---|---|---|\n")
+    for tilt, path in zip((0.0, 2.0, 4.0, 6.0), files, strict=True):
+        seed = 1000 if tilt == 0.0 else 3000
+        config = default_variant("mujoco", hold=3, initial_tilt=math.radians(tilt),
+                                 steps=steps)
+        text = command(config, runs, seed)
+        if path is None:
+            result = run_many(config, runs, seed=seed)
+        else:
+            with open(path) as handle:
+                result = json.load(handle)
+            if (result["summary"]["runs"] != runs or result["episodes"][0]["seed"] != seed
+                    or result["config"]["hold"] != 3
+                    or not math.isclose(result["config"]["initial_tilt"],
+                                        math.radians(tilt))):
+                raise SystemExit(f"{os.path.basename(path)} is not the output of `{text}`")
+        s = result["summary"]
+        count, page = DEFAULT_HOLD_COUNTS[tilt]
+        kept.append(s["balanced"] >= int(count.split("/")[0]))
+        out(f"| {'upright' if tilt == 0 else f'{tilt:g}°'} | {s['balanced']}/{runs} | "
+            f"{s['median_steps']:g} | {s['wall_s']:.0f} | `{text}` | {count} ({page}) |\n")
+    out(f"\nHold 3 keeps the default's count in {sum(kept)} of {len(kept)} rows"
+        + ("; it is adopted only where it keeps all of them.\n" if not all(kept) else ".\n"))
+
+
 def part_agreement(args, out):
     """Proposition 2 on near-upright states: how often argmax_a Q_U(s, a) is the model-based
     look-ahead's choice with the same utility (one learned utility per model and row)."""
@@ -446,7 +496,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
                                          "diagnosis", "model-free", "labels", "class",
-                                         "data", "agreement"))
+                                         "data", "agreement", "hold"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--seconds", type=float, default=60.0,
@@ -456,12 +506,14 @@ def main():
                         help="default: runs of each model's default on the other model")
     parser.add_argument("--from-json", metavar="PATH",
                         help="default: read the MuJoCo row from the --json output of its "
-                             "`diva bicycle` command instead of rerunning it")
+                             "`diva bicycle` command instead of rerunning it; hold: 4 "
+                             "such files, comma-separated (upright, 2°, 4°, 6°)")
     args = parser.parse_args()
     out = sys.stdout.write
     start = time.perf_counter()
     # A --from-json file is named by its basename only: no machine paths in docs.
-    argv = " ".join(os.path.basename(a) if a.endswith(".json") else a for a in sys.argv[1:])
+    argv = " ".join(",".join(os.path.basename(p) for p in a.split(",")) if ".json" in a
+                    else a for a in sys.argv[1:])
     out(f"# Bicycle: {args.part}\n\nMade by `python benchmarks/bicycle_study.py {argv}` on "
         f"{platform.machine()} with {os.cpu_count()} cores.\n\n")
     globals()[f"part_{args.part.replace('-', '_')}"](args, out)

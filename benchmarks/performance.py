@@ -1,15 +1,18 @@
 """Regenerates docs/PERFORMANCE.md: every speed change timed before/after in one run.
 
-    python benchmarks/performance.py [--reproduce-summary FILE] > docs/PERFORMANCE.md
+    python benchmarks/performance.py [--reproduce-summary FILE --fresh-db DB] \
+        > docs/PERFORMANCE.md
 
 Runs, on an otherwise idle machine: benchmarks/lookahead.py and benchmarks/bicycle_speed.py
 with and without `--plain` (the tree walk against the batched `mujoco.rollout` leaves;
-30,000 bicycle steps each), bicycle_speed.py at 5 and 10 ms timesteps, SARSA(λ)'s 100
-training episodes with and without the tile cache, the ranking SVM's kernel and pair gram
-with temporaries and in place, one sweep job per method, profiles of a bicycle episode and
-of the two slowest sweep jobs, one oracle solve and the ranker fits. `--reproduce-summary`
-takes the `reproduce.md` of a `diva reproduce` run from an empty store, for the wall-time
-goal. About 10 minutes on a 2-core machine.
+30,000 bicycle steps each), lookahead.py with `--lockstep`, bicycle_speed.py at 5 and 10 ms
+timesteps, SARSA(λ)'s 100 training episodes with and without the tile cache and raw steps,
+the ranking SVM's kernel and pair gram with temporaries and in place, one sweep job per
+method, profiles of a bicycle episode and of the two slowest sweep jobs, one oracle solve
+and the ranker fits. `--reproduce-summary` takes the `reproduce.md` of a `diva reproduce`
+run from an empty store, for the wall-time goal, and `--fresh-db` that run's database:
+each of its runs against the same run in docs/results.sqlite (identical results? how much
+faster?). About 10 minutes on a 2-core machine.
 """
 
 import argparse
@@ -27,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+LOCKSTEP = 20  # episodes in lockstep: the hill car's evaluation episodes
 
 
 def run_json(script: str, *args: str) -> dict:
@@ -68,22 +72,71 @@ def bicycle_episode(steps: int = 3000):
 
 
 def sarsa_timing() -> dict:
-    """SARSA(λ) at friction 0.01, seed 0, 100 episodes: per-tiling hashing vs the cache."""
+    """SARSA(λ) at friction 0.01, seed 0, 100 episodes: per-tiling hashing against the
+    cache, dm_control's `Environment.step` against raw steps, and the raw `mj_step` floor
+    of the same transitions (15 physics steps each)."""
+    import mujoco
+
     from diva import tasks
     from diva.baselines import SarsaConfig, SarsaLambda
     from diva.baselines.tiles import TileCoder
 
     out = {}
-    for cache in (False, True):
+    for cache, raw in ((False, True), (True, False), (True, True)):
         env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
         learner = SarsaLambda(env, SarsaConfig(), seed=0)
         c = learner.coder
         learner.coder = TileCoder(c.low, c.high, c.n_tilings, c.tiles, c.size, cache=cache)
         start = time.perf_counter()
-        learner.train()
-        out[cache] = (time.perf_counter() - start, learner.weights.copy())
-    assert np.array_equal(out[False][1], out[True][1]), "the cache changed SARSA's weights"
-    return {"before_s": out[False][0], "after_s": out[True][0]}
+        learner.train(raw=raw)
+        out[cache, raw] = (time.perf_counter() - start, learner.weights.copy())
+    weights = [w for _, w in out.values()]
+    assert all(np.array_equal(weights[0], w) for w in weights), "SARSA's weights changed"
+    transitions = learner.transitions
+    env.reset()
+    model, data = env.physics.model.ptr, env.physics.data.ptr
+    data.ctrl[:] = 1.0
+    start = time.perf_counter()
+    for _ in range(transitions):
+        mujoco.mj_step(model, data, 15)
+        if data.qpos[0] >= env.task.goal_position:
+            env.reset()
+            data.ctrl[:] = 1.0
+    floor = time.perf_counter() - start
+    return {"no_cache_s": out[False, True][0], "env_step_s": out[True, False][0],
+            "after_s": out[True, True][0], "transitions": transitions, "floor_s": floor}
+
+
+def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
+    """Per (sweep, method), the committed store's runs against `fresh`'s (a `diva
+    reproduce` from an empty store on this code): runs, wall s summed before and after,
+    and how many runs' results (every metric but timings) are identical."""
+    from diva.study.runs.store import ResultStore
+
+    def rows(path):
+        store = ResultStore(path, readonly=True)
+        return {(sweep, r["method"], r["config_hash"], r["seed"]): r
+                for sweep in ("friction", "bicycle") for r in store.rows(sweep, keys=True)}
+
+    before, after = rows(HERE.parent / "docs" / "results.sqlite"), rows(fresh)
+    table, differing = {}, []
+    for key, old in before.items():
+        new = after.get(key)
+        if new is None:
+            continue
+        part = table.setdefault(key[:2], [0, 0.0, 0.0, 0])
+        part[0] += 1
+        part[1] += old["metrics"]["wall_s"]
+        part[2] += new["metrics"]["wall_s"]
+        strip = lambda m: {k: v for k, v in m.items() if not k.endswith("_s")}  # noqa: E731
+        same = strip(old["metrics"]) == strip(new["metrics"])
+        part[3] += same
+        if not same:
+            a, b = strip(old["metrics"]), strip(new["metrics"])
+            changed = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+            differing.append(f"{key[1]} friction {old['friction']} seed {key[3]}: "
+                             + ", ".join(changed))
+    return [(*k, *v) for k, v in sorted(table.items())], differing
 
 
 def kernel_timing(states: int = 6000, pairs: int = 5000) -> dict:
@@ -162,11 +215,14 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--reproduce-summary", type=Path,
                         help="reproduce.md of a `diva reproduce` run from an empty store")
+    parser.add_argument("--fresh-db", type=Path,
+                        help="that run's results.sqlite: its runs against docs/results.sqlite")
     args = parser.parse_args()
     from diva.study import oracle
 
     hill = {plain: run_json("lookahead.py", *(["--plain"] if plain else []))
             for plain in (True, False)}
+    together = run_json("lookahead.py", "--lockstep", str(LOCKSTEP))
     bike = {plain: run_json("bicycle_speed.py", *(["--plain"] if plain else []))
             for plain in (True, False)}
     coarse = {dt: run_json("bicycle_speed.py", "--timestep", str(dt)) for dt in (0.005, 0.01)}
@@ -179,13 +235,16 @@ def main():
     fits = ranker_fits()
     bike_profile = profile_lines(bicycle_episode())
     table, total = reproduce_rows(args.reproduce_summary)
+    stores, differing = store_comparison(args.fresh_db) if args.fresh_db else ([], [])
+    speedups = {(sweep, method): before / after
+                for sweep, method, _, before, after, _ in stores}
 
     h, b = hill[False], bike[False]
     hill_utility = h["utility_us"] / h["raw_mj_step_us"]
     out = sys.stdout.write
     out("# Performance\n\n"
         "Made by `python benchmarks/performance.py --reproduce-summary <reproduce.md of a "
-        "fresh run> > docs/PERFORMANCE.md` on "
+        "fresh run> --fresh-db <its results.sqlite> > docs/PERFORMANCE.md` on "
         f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}, "
         "in one run: every before/after pair below was measured side by side. Every speed "
         "change keeps results bit-identical by seed (`tests/test_speed.py`; the stored "
@@ -194,6 +253,14 @@ def main():
     if total is not None:
         out(f"| `diva reproduce` from an empty store ≤ 20 min | {total / 60:.0f} min | "
             f"{goal(total <= 1200)} |\n")
+    for method, target in (("sarsa", 5.0), ("diva-iter", 3.0)):
+        if ("friction", method) in speedups:
+            ratio = speedups["friction", method]
+            out(f"| the sweep's {method} runs ≥ {target:g}x faster (wall s summed over the "
+                f"same runs, stored ÷ fresh) | {ratio:.2f}x | {goal(ratio >= target)} |\n")
+    ratio = together["ratio_to_raw_mj_step"]
+    out(f"| hill-car decision ÷ raw `mj_step` ≤ 1.3 in lockstep ({LOCKSTEP} episodes), per "
+        f"episode | {ratio:.2f} | {goal(ratio <= 1.3)} |\n")
     out(f"| 30,000-step MuJoCo bicycle episode, default look-ahead, one core ≤ 15 s | "
         f"{b['episode_s']:.1f} s | {goal(b['episode_s'] <= 15)} |\n"
         f"| look-ahead ÷ raw `mj_step` of the same physics steps ≤ 1.3, hill car | "
@@ -217,16 +284,34 @@ def main():
     before, after = bike[True]["episode_s"], bike[False]["episode_s"]
     out(f"| (the same) | 30,000-step bicycle episode, s | {before:.1f} | {after:.1f} | "
         f"{before / after:.2f}x | `python benchmarks/bicycle_speed.py [--plain]` |\n"
+        f"| look-ahead of every live episode in one rollout and one utility call "
+        f"(`diva.lockstep`, {LOCKSTEP} episodes) | hill car, depth 1: µs per episode-decision | "
+        f"{h['decision_us']:.0f} | {together['decision_us']:.0f} | "
+        f"{h['decision_us'] / together['decision_us']:.2f}x | "
+        f"`python benchmarks/lookahead.py [--lockstep {LOCKSTEP}]` |\n"
         f"| tile indices cached per (cells, action) instead of hashed per tiling | SARSA(λ) "
-        f"100 episodes at friction 0.01, s | {sarsa['before_s']:.2f} | {sarsa['after_s']:.2f} | "
-        f"{sarsa['before_s'] / sarsa['after_s']:.2f}x | this script |\n"
+        f"100 episodes at friction 0.01, s | {sarsa['no_cache_s']:.2f} | "
+        f"{sarsa['after_s']:.2f} | {sarsa['no_cache_s'] / sarsa['after_s']:.2f}x | "
+        "this script |\n"
+        f"| raw `mj_step` episodes (`diva.stepping`) instead of `Environment.step` | (the "
+        f"same) | {sarsa['env_step_s']:.2f} | {sarsa['after_s']:.2f} | "
+        f"{sarsa['env_step_s'] / sarsa['after_s']:.2f}x | this script |\n"
         f"| kernel and mirrored pair gram built in place | exact ranker, 6,000 states, 5,000 "
         f"pairs, s | {kernel['before_s']:.2f} | {kernel['after_s']:.2f} | "
         f"{kernel['before_s'] / kernel['after_s']:.2f}x | this script |\n\n"
         "Not switchable, so not timed here: SARSA's tile cells computed once per state for "
         "all three actions (they were computed once per action and again for the update), "
-        "and `np.clip` replaced by `minimum(maximum())` in the tile coder; both are inside "
-        "the SARSA \"before\" column already.\n\n")
+        "`np.clip` replaced by `minimum(maximum())` in the tile coder, the three actions' q "
+        "in one gather, the next action's q reused in the update, `rng.choice`'s draw made "
+        "without its overhead and the trace update in place; all are inside every SARSA "
+        "column already (the sweep's stored runs against a fresh run, below, show them "
+        "together).\n\n"
+        f"SARSA(λ)'s floor: the same {sarsa['transitions']:,} transitions as raw "
+        f"`mj_step(15)` calls take {sarsa['floor_s']:.2f} s "
+        f"({1e6 * sarsa['floor_s'] / sarsa['transitions']:.0f} µs each; the run "
+        f"{1e6 * sarsa['after_s'] / sarsa['transitions']:.0f} µs), so on one core no "
+        f"change reaches more than {sarsa['env_step_s'] / sarsa['floor_s']:.1f}x the "
+        "`Environment.step` path's speed.\n\n")
     out("## Look-ahead against the raw `mj_step` bound (after)\n\n"
         "| task | physics steps per decision | decision µs | decisions/s | raw mj_step µs "
         "(same steps) | ratio | utility µs | command |\n|---|---|---|---|---|---|---|---|\n"
@@ -258,8 +343,8 @@ def main():
         + "".join(f"| {method} | {seconds:.1f} |\n" for method, seconds in jobs)
         + "\nWhere the time goes, by own time (cProfile):\n\n"
           "diva-iter (three exact-ranker fits on up to ~6,000 pairs):\n\n```\n"
-        + iteration_profile + "\n```\n\nsarsa (100 training episodes through dm_control's "
-          "`Environment.step`):\n\n```\n" + sarsa_profile + "\n```\n\n")
+        + iteration_profile + "\n```\n\nsarsa (100 training episodes through raw steps, "
+          "`diva.stepping`):\n\n```\n" + sarsa_profile + "\n```\n\n")
     out("## A MuJoCo bicycle episode (3,000 steps, default look-ahead; after)\n\n```\n"
         + bike_profile + "\n```\n\n")
     out("## Rankers (hill-car MSS, friction 0.01)\n\n"
@@ -275,6 +360,21 @@ def main():
         out("\n## `diva reproduce` from an empty store\n\n"
             "Wall time per part of `diva reproduce --out <empty folder>` (the full protocol, "
             "both cores):\n\n" + table)
+    if stores:
+        same, runs = sum(row[5] for row in stores), sum(row[2] for row in stores)
+        out("\n## The stored runs against that fresh run\n\n"
+            "Each run of `docs/results.sqlite` (made by the code before these changes) "
+            "against the same run of the fresh reproduction (wall s summed over the runs, "
+            f"two workers both times; results: every metric but the timings). {same:,} of "
+            f"{runs:,} runs identical.\n\n"
+            "| sweep | method | runs | stored wall s | fresh wall s | speed-up | identical |\n"
+            "|---|---|---|---|---|---|---|\n"
+            + "".join(f"| {sweep} | {method} | {n} | {before:.0f} | {after:.0f} | "
+                      f"{before / after:.2f}x | {same_n}/{n} |\n"
+                      for sweep, method, n, before, after, same_n in stores))
+        if differing:
+            out("\nRuns whose results differ (metric names):\n\n"
+                + "".join(f"- {line}\n" for line in differing))
 
 
 if __name__ == "__main__":
