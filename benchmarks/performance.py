@@ -31,6 +31,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 LOCKSTEP = 20  # episodes in lockstep: the hill car's evaluation episodes
+ROUNDS = 3  # the short timings: each variant's best of this many runs, taken in turn
 
 
 def run_json(script: str, *args: str) -> dict:
@@ -82,14 +83,20 @@ def sarsa_timing() -> dict:
     from diva.baselines.tiles import TileCoder
 
     out = {}
-    for cache, raw in ((False, True), (True, False), (True, True)):
-        env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
-        learner = SarsaLambda(env, SarsaConfig(), seed=0)
-        c = learner.coder
-        learner.coder = TileCoder(c.low, c.high, c.n_tilings, c.tiles, c.size, cache=cache)
-        start = time.perf_counter()
-        learner.train(raw=raw)
-        out[cache, raw] = (time.perf_counter() - start, learner.weights.copy())
+    for _ in range(ROUNDS):  # the variants in turn, each timed by its best round
+        for cache, raw in ((False, True), (True, False), (True, True)):
+            env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+            learner = SarsaLambda(env, SarsaConfig(), seed=0)
+            c = learner.coder
+            learner.coder = TileCoder(c.low, c.high, c.n_tilings, c.tiles, c.size,
+                                      cache=cache)
+            start = time.perf_counter()
+            learner.train(raw=raw)
+            seconds = time.perf_counter() - start
+            if (cache, raw) in out:
+                assert np.array_equal(out[cache, raw][1], learner.weights)
+            out[cache, raw] = (min(seconds, out.get((cache, raw), (seconds,))[0]),
+                               learner.weights.copy())
     weights = [w for _, w in out.values()]
     assert all(np.array_equal(weights[0], w) for w in weights), "SARSA's weights changed"
     transitions = learner.transitions
@@ -102,9 +109,21 @@ def sarsa_timing() -> dict:
         if data.qpos[0] >= env.task.goal_position:
             env.reset()
             data.ctrl[:] = 1.0
-    floor = time.perf_counter() - start
+    floor = time.perf_counter() - start  # (the best of the rounds would be lower still)
     return {"no_cache_s": out[False, True][0], "env_step_s": out[True, False][0],
             "after_s": out[True, True][0], "transitions": transitions, "floor_s": floor}
+
+
+def leaf_changes(a, b, prefix: str = "") -> list[tuple[str, object, object]]:
+    """The leaves (dict keys and list positions, dotted) where JSON values `a` and `b`
+    differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [change for k in sorted(a.keys() | b.keys())
+                for change in leaf_changes(a.get(k), b.get(k), f"{prefix}{k}.")]
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [change for i, (x, y) in enumerate(zip(a, b, strict=True))
+                for change in leaf_changes(x, y, f"{prefix}{i}.")]
+    return [] if a == b else [(prefix.rstrip("."), a, b)]
 
 
 def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
@@ -132,10 +151,10 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
         same = strip(old["metrics"]) == strip(new["metrics"])
         part[3] += same
         if not same:
-            a, b = strip(old["metrics"]), strip(new["metrics"])
-            changed = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
-            differing.append(f"{key[1]} friction {old['friction']} seed {key[3]}: "
-                             + ", ".join(changed))
+            changes = ", ".join(f"{name} {a!r} -> {b!r}" for name, a, b in
+                                leaf_changes(strip(old["metrics"]), strip(new["metrics"])))
+            where = f"friction {old['friction']} " if key[0] == "friction" else ""
+            differing.append(f"{key[0]} {key[1]} {where}seed {key[3]}: {changes}")
     return [(*k, *v) for k, v in sorted(table.items())], differing
 
 
@@ -220,9 +239,18 @@ def main():
     args = parser.parse_args()
     from diva.study import oracle
 
-    hill = {plain: run_json("lookahead.py", *(["--plain"] if plain else []))
-            for plain in (True, False)}
-    together = run_json("lookahead.py", "--lockstep", str(LOCKSTEP))
+    # The hill car's decisions take ~0.3 ms, where this machine's speed drifts between
+    # invocations: each variant is run ROUNDS times in turn and its fastest run kept
+    # (each run's ratio is against its own raw mj_step).
+    variants = {"plain": ["--plain"], "batched": [], "lockstep": ["--lockstep", str(LOCKSTEP)]}
+    best: dict[str, dict] = {}
+    for _ in range(ROUNDS):
+        for name, flags in variants.items():
+            result = run_json("lookahead.py", *flags)
+            if name not in best or result["decision_us"] < best[name]["decision_us"]:
+                best[name] = result
+    hill = {True: best["plain"], False: best["batched"]}
+    together = best["lockstep"]
     bike = {plain: run_json("bicycle_speed.py", *(["--plain"] if plain else []))
             for plain in (True, False)}
     coarse = {dt: run_json("bicycle_speed.py", "--timestep", str(dt)) for dt in (0.005, 0.01)}
@@ -246,9 +274,12 @@ def main():
         "Made by `python benchmarks/performance.py --reproduce-summary <reproduce.md of a "
         "fresh run> --fresh-db <its results.sqlite> > docs/PERFORMANCE.md` on "
         f"{platform.machine()}, {os.cpu_count()} cores, CPython {platform.python_version()}, "
-        "in one run: every before/after pair below was measured side by side. Every speed "
-        "change keeps results bit-identical by seed (`tests/test_speed.py`; the stored "
-        "sweep runs were rerun and agree).\n\n")
+        "in one run: every before/after pair below was measured side by side (the hill "
+        f"car's look-ahead and SARSA(λ): each variant's best of {ROUNDS} runs taken in turn, "
+        "as this machine's speed drifts between runs). Every speed "
+        "change keeps results bit-identical by seed (`tests/test_speed.py`, "
+        "`tests/test_lockstep.py`, `tests/test_sarsa.py`; the stored runs against a fresh "
+        "reproduction: the last section).\n\n")
     out("## Goals\n\n| goal | measured | |\n|---|---|---|\n")
     if total is not None:
         out(f"| `diva reproduce` from an empty store ≤ 20 min | {total / 60:.0f} min | "
@@ -366,7 +397,9 @@ def main():
             "Each run of `docs/results.sqlite` (made by the code before these changes) "
             "against the same run of the fresh reproduction (wall s summed over the runs, "
             f"two workers both times; results: every metric but the timings). {same:,} of "
-            f"{runs:,} runs identical.\n\n"
+            f"{runs:,} runs identical. The stored times were measured in an earlier run, not "
+            "side by side with the fresh one, so the machine's load differed: a method no "
+            "change touched shows by how much.\n\n"
             "| sweep | method | runs | stored wall s | fresh wall s | speed-up | identical |\n"
             "|---|---|---|---|---|---|---|\n"
             + "".join(f"| {sweep} | {method} | {n} | {before:.0f} | {after:.0f} | "

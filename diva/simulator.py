@@ -267,7 +267,6 @@ class LeafRollout:
         self._warm = np.empty((rows, model.nv))
         self._applied = np.empty(control_size)
         self._out = np.empty((rows, steps, size))
-        self._t0 = np.empty(rows)
 
     def __call__(self, simulators) -> np.ndarray:
         """State vectors ``(len(simulators) * n_actions, d)``: each simulator's leaves in
@@ -278,7 +277,7 @@ class LeafRollout:
             raise InvalidInputError(f"{count} simulators for a rollout of {self.capacity}")
         rows, nu, dt = n * count, template._model.nu, template._dt
         start, warm, controls = self._start[:rows], self._warm[:rows], self._controls[:rows]
-        out, t0, applied = self._out[:rows], self._t0[:rows], self._applied
+        out, applied = self._out[:rows], self._applied
         models = []
         for i, sim in enumerate(simulators):
             block = slice(i * n, (i + 1) * n)
@@ -288,8 +287,8 @@ class LeafRollout:
             mujoco.mj_getState(sim._model, sim._data, applied, _ROLLOUT_CONTROL)
             controls[block, :, nu:] = applied[nu:]  # the applied forces, held as in `step`
             models += [sim._model] * n
-        t0[:] = start[:, 0]
-        early = float(t0.min()) < dt
+        t0 = start[:, 0]  # each leaf's start time (the simulators' times may differ)
+        early = t0.min() < dt
         if early:
             counts = template._counts(self._scratch[0])
         self._runner.rollout(models, self._scratch, start, controls,
@@ -297,7 +296,7 @@ class LeafRollout:
                              nstep=self._steps, initial_warmstart=warm, state=out)
         # As in `_advance`: an unstable leaf is reset by MuJoCo, so its time falls behind;
         # from t < dt that would not show, so the warning counters are read there.
-        if (np.any(out[:, -1, 0] < t0 + (self._steps - 0.5) * dt)
+        if ((out[:, -1, 0] - t0).min() < (self._steps - 0.5) * dt
                 or (early and counts != template._counts(self._scratch[0]))):
             raise PhysicsDivergenceError(
                 "MuJoCo reported an unstable simulation in the look-ahead and reset the data")
