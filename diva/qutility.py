@@ -243,6 +243,22 @@ def _approx_diameter(z: np.ndarray, rounds: int = 8) -> float:
     return best
 
 
+def given_pairs(pairs, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """`pairs` ``(i, j)`` as two index arrays into `n` transitions, checked: one shape,
+    at least one pair, every index in range, no transition paired with itself."""
+    try:
+        i, j = (np.asarray(p) for p in pairs)
+    except (TypeError, ValueError):
+        raise InvalidInputError("pairs must be two index arrays (i, j)") from None
+    if (i.ndim != 1 or i.shape != j.shape or len(i) == 0
+            or not (np.issubdtype(i.dtype, np.integer) and np.issubdtype(j.dtype, np.integer))):
+        raise InvalidInputError(f"pairs must be two non-empty integer arrays of one length, "
+                                f"got shapes {i.shape} and {j.shape}")
+    if min(i.min(), j.min()) < 0 or max(i.max(), j.max()) >= n or np.any(i == j):
+        raise InvalidInputError(f"pairs must index two different transitions of {n}")
+    return i.astype(int), j.astype(int)
+
+
 def order_by_gain(transitions: Transitions, utility, i: np.ndarray, j: np.ndarray):
     """Orders each pair by utility gain: returns ``(better, worse)`` transition indices
     with ``U(out_b) - U(s_b) > U(out_w) - U(s_w)``; ties are dropped."""
@@ -321,9 +337,11 @@ class Qutility(BaseEstimator):
                              f"got {self.action_map!r}")
         self.signs_, self.mirror_actions_ = signs, mapping
 
-    def fit(self, transitions: Transitions, utility) -> Qutility:
+    def fit(self, transitions: Transitions, utility, pairs=None) -> Qutility:
         """Ranks κ-close transition pairs by the gain of `utility` (a fitted ranker, whose
-        state scaling also measures closeness, or any batch utility)."""
+        state scaling also measures closeness, or any batch utility); `pairs`: ``(i, j)``,
+        the transition pairs to rank instead (index arrays, e.g. the outcomes of every
+        action from one state; `n_pairs` and `kappa` are then unused)."""
         from diva.fast_ranking import make_ranker  # (fast_ranking imports this module's peers)
 
         check_int("n_actions", self.n_actions)
@@ -339,8 +357,12 @@ class Qutility(BaseEstimator):
         self._check_mirror(d)
         rng = np.random.default_rng(self.random_state)
         scale = getattr(utility, "scaled_states", None)
-        i, j, self.pair_stats_ = close_pairs(transitions.states, self.n_pairs, self.kappa,
-                                             scale=scale, rng=rng)
+        if pairs is None:
+            i, j, self.pair_stats_ = close_pairs(transitions.states, self.n_pairs,
+                                                 self.kappa, scale=scale, rng=rng)
+        else:
+            i, j = given_pairs(pairs, len(transitions))
+            self.pair_stats_ = {"transitions": len(transitions), "given_pairs": len(i)}
         better, worse = order_by_gain(transitions, utility, i, j)
         self.pair_stats_["ties_dropped"] = int(len(i) - len(better))
         states, b_actions, w_actions = transitions.states, actions[better], actions[worse]

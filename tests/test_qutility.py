@@ -181,3 +181,21 @@ def test_exact_labels_on_the_mujoco_bicycle_without_noise_are_the_observed_ones(
              for exact in (None, MuJoCoSimulator.from_env(env))]
     np.testing.assert_array_equal(found[0].states, found[1].states)
     np.testing.assert_allclose(found[1].next_states, found[0].next_states, atol=1e-9)
+
+
+def test_qutility_ranks_given_pairs_as_it_ranks_its_own():
+    env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+    ranker = diva.RankSVM(gamma=1.0, C=10.0).fit(diva.murphy_sequences(env, n=1, length=300))
+    transitions = sample_transitions(env, 300, seed=2)
+    own = Qutility(n_actions=3, n_pairs=200, kappa=0.2, random_state=5).fit(transitions,
+                                                                            ranker)
+    i, j, _ = close_pairs(transitions.states, 200, 0.2, scale=ranker.scaled_states,
+                          rng=np.random.default_rng(5))
+    given = Qutility(n_actions=3, n_pairs=1, kappa=0.5, random_state=5).fit(
+        transitions, ranker, pairs=(i, j))
+    probe = transitions.states[:50]
+    np.testing.assert_array_equal(given.q_values(probe), own.q_values(probe))
+    assert given.pair_stats_["given_pairs"] == 200
+    for bad in ((i, j[:-1]), (i, i), (i, j + 300), ([], []), (i + 0.5, j)):
+        with pytest.raises(diva.InvalidInputError):
+            Qutility(n_actions=3).fit(transitions, ranker, pairs=bad)
