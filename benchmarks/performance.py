@@ -137,6 +137,9 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
         return {(sweep, r["method"], r["config_hash"], r["seed"]): r
                 for sweep in ("friction", "bicycle") for r in store.rows(sweep, keys=True)}
 
+    def strip(metrics):  # every metric but the timings
+        return {k: v for k, v in metrics.items() if not k.endswith("_s")}
+
     before, after = rows(HERE.parent / "docs" / "results.sqlite"), rows(fresh)
     table, differing = {}, []
     for key, old in before.items():
@@ -147,7 +150,6 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
         part[0] += 1
         part[1] += old["metrics"]["wall_s"]
         part[2] += new["metrics"]["wall_s"]
-        strip = lambda m: {k: v for k, v in m.items() if not k.endswith("_s")}  # noqa: E731
         same = strip(old["metrics"]) == strip(new["metrics"])
         part[3] += same
         if not same:

@@ -129,8 +129,8 @@ def _batch(env, score, indices: list[int], seed: int, hold: int, record: bool, s
         for k, action in zip(live, actions, strict=True):
             time_steps[k] = copies[k].step(controls[action])
             logs[k].add(action, time_steps[k])
-        ended = [k for k in live if time_steps[k].last()]
-        bar.update(len(ended))
-        live = [k for k in live if not time_steps[k].last()]
+        going = [k for k in live if not time_steps[k].last()]
+        bar.update(len(live) - len(going))
+        live = going
     return [log.result(seed + i, step)
             for log, i, step in zip(logs, indices, time_steps, strict=True)]
