@@ -12,7 +12,6 @@ rates ~ U±0.1 rad/s). Seeds from 9100; every row learns its utility from the sa
 """
 
 import argparse
-import itertools
 import os
 import platform
 import sys
@@ -22,7 +21,7 @@ import numpy as np
 
 from diva.actions import reflected_actions
 from diva.lookahead import LookAhead
-from diva.qutility import Qutility, Transitions
+from diva.qutility import Qutility, Transitions, branch_transitions, same_state_pairs
 from diva.study.bicycle import (
     default_variant,
     fit_qutility,
@@ -42,41 +41,17 @@ SEED = 9100
 def branches(config, rng, n_states: int, exact: bool, along_falls: bool) -> Transitions:
     """Every action from each of `n_states` states — along random-control falls from the
     MSS start box, or drawn uniformly in that box — held `HOLD` steps (noise-free with
-    `exact`); the falls themselves go on with the rider's noise."""
+    `exact`); the falls themselves go on with the rider's noise (the package's
+    `branch_transitions`, as `--q-pairs same-state` draws them in the box)."""
     bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
-    start, n = start_sampler(config), bike.n_actions
-    rows, buffer = [], bike.new_buffer()
-    while len(rows) < n_states * n:
+    start = start_sampler(config)
+
+    def reset(rng):
         bike.state[:] = start(rng)
-        for _ in range(10_000 if along_falls else 1):
-            state = bike.state_vector()
-            bike.save(buffer)
-            own = int(rng.integers(n)) if along_falls else n - 1
-            for action in [a for a in range(n) if a != own] + [own]:  # own last: go on
-                bike.restore(buffer)
-                for _ in range(HOLD):
-                    (bike.step if exact else bike.act)(action)
-                    if bike.fallen():
-                        break
-                rows.append((state, action, bike.state_vector()))
-            if exact and along_falls:  # the fall goes on with the rider's noise
-                bike.restore(buffer)
-                for _ in range(HOLD):
-                    bike.act(own)
-                    if bike.fallen():
-                        break
-            if bike.fallen() or len(rows) >= n_states * n:
-                break
-    return Transitions(*(np.array([r[k] for r in rows]) for k in range(3)))
 
-
-def same_state_pairs(n_states: int, n_actions: int, count: int, rng):
-    """`count` pairs drawn uniformly among the pairs of one state's outcomes."""
-    first, second = np.array(list(itertools.combinations(range(n_actions), 2))).T
-    base = np.arange(n_states)[:, None] * n_actions
-    i, j = (base + first).ravel(), (base + second).ravel()
-    pick = np.sort(rng.choice(len(i), size=min(count, len(i)), replace=False))
-    return i[pick], j[pick]
+    return branch_transitions(bike, reset, n_states, hold=HOLD, step=bike.act,
+                              terminated=bike.fallen, seed=rng,
+                              exact=bike if exact else None, along_falls=along_falls)
 
 
 def agreement(config, utility, qutility, seed: int) -> float:

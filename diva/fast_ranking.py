@@ -86,7 +86,22 @@ class FastRankSVM(RankSVM):
         x = self._checked_states(states, "coef_")
         if x.ndim == 1:
             return self.decision_function(x[None, :])[0]
-        return self.feature_map_.transform(self._scaled(x)) @ self.coef_
+        return self._features(self._scaled(x)) @ self.coef_
+
+    def _features(self, z: np.ndarray) -> np.ndarray:
+        """``feature_map_.transform(z)`` by the same NumPy operations in the same order
+        (sklearn's squared Euclidean distances, ``exp(-gamma d)``, the normalisation), so
+        the same bits (tested), without its per-call input validation: a decision over a
+        few rows costs microseconds instead of about a millisecond."""
+        m = self.feature_map_
+        c = m.components_
+        distances = -2 * (z @ c.T)
+        distances += np.einsum("ij,ij->i", z, z)[:, None]
+        distances += np.einsum("ij,ij->i", c, c)[None, :]
+        np.maximum(distances, 0, out=distances)
+        distances *= -m.gamma
+        np.exp(distances, out=distances)
+        return distances @ m.normalization_.T
 
     def save(self, path) -> None:
         """Writes the fitted utility to an ``.npz`` file (the Nyström map's landmarks and

@@ -161,6 +161,73 @@ def trajectory_transitions(sim, reset, n: int, late: bool = False, step=None,
                        np.array([r[4] for r in rows]) if late else None)
 
 
+def branch_transitions(sim, reset, n_states: int, hold: int = 1, step=None,
+                       terminated=None, seed: int | np.random.Generator | None = 0,
+                       exact=None, along_falls: bool = False,
+                       max_length: int = 10_000) -> Transitions:
+    """Every action from each of `n_states` states: the state is saved, and each action in
+    turn is applied from it for `hold` control steps with ``step(action)`` (default
+    ``sim.step``; stopping early at ``terminated()``, e.g. a fall). Row
+    ``k * n_actions + a`` is action `a` from state `k` (`same_state_pairs` pairs them).
+
+    The states: each drawn by ``reset(rng)``; or, `along_falls`, those of runs of random
+    actions from ``reset(rng)`` until ``terminated()`` or `max_length` actions (each run
+    goes on from one uniformly drawn action's outcome, tried last).
+
+    `exact`: a noise-free simulator on the same state as `sim` (as in
+    `trajectory_transitions`): the actions are then tried with ``exact.step``, so each
+    outcome is the nominal one, without the task's noise (the runs along falls go on with
+    ``step``, the noise included). Needs a simulator that can be put in any state (as the
+    paper's random-state transitions do); none at decision time."""
+    n_states = check_int("n_states", n_states)
+    hold = check_int("hold", hold)
+    rng = np.random.default_rng(seed)
+    step = sim.step if step is None else step
+    branch = step if exact is None else exact.step
+    n = sim.n_actions
+    buffer = sim.new_buffer()
+    states = np.empty((n_states * n, len(sim.state_vector())))
+    outcomes = np.empty_like(states)
+
+    def held(action: int, advance) -> bool:
+        for _ in range(hold):
+            advance(action)
+            if terminated is not None and terminated():
+                return True
+        return False
+
+    k = 0
+    while k < n_states:
+        reset(rng)
+        for _ in range(max_length if along_falls else 1):
+            states[k * n: (k + 1) * n] = sim.state_vector()
+            sim.save(buffer)
+            own = int(rng.integers(n)) if along_falls else n - 1
+            for action in [a for a in range(n) if a != own] + [own]:  # own last: go on
+                sim.restore(buffer)
+                ended = held(action, branch)
+                outcomes[k * n + action] = sim.state_vector()
+            if exact is not None and along_falls:  # the run goes on with the task's noise
+                sim.restore(buffer)
+                ended = held(own, step)
+            k += 1
+            if ended or k == n_states:
+                break
+    return Transitions(states, np.tile(np.arange(n), n_states), outcomes)
+
+
+def same_state_pairs(n_states: int, n_actions: int, count: int,
+                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """`count` index pairs ``(i, j)`` drawn uniformly without replacement among the pairs
+    of one state's outcomes in `branch_transitions`' layout (all of them if fewer), in
+    the layout's order: each constraint then says which action is better *there*."""
+    first, second = np.triu_indices(n_actions, k=1)
+    base = np.arange(n_states)[:, None] * n_actions
+    i, j = (base + first).ravel(), (base + second).ravel()
+    pick = np.sort(rng.choice(len(i), size=min(count, len(i)), replace=False))
+    return i[pick], j[pick]
+
+
 MAX_LISTED_PAIRS = 5_000_000  # close pairs listed at once (80 MB); beyond, they are drawn
 
 

@@ -59,3 +59,13 @@ def test_fast_ranker_saves_loads_and_exposes_a_kernel_expansion(tmp_path):
     np.testing.assert_allclose(np.exp(-2.0 * sq) @ fast.dual_coef_,
                                fast.decision_function(probe), rtol=1e-8, atol=1e-10)
     assert len(fast.dual_coef_) == 40
+
+
+def test_decisions_are_the_nystroem_maps_bits_for_every_batch_shape():
+    rng = np.random.default_rng(4)
+    ranker = FastRankSVM(gamma=3.0, n_components=80).fit(monotone_sequences(rng))
+    d = ranker.n_features_in_
+    for n in (1, 2, 5, 10, 61, 300):
+        states = rng.normal(size=(n, d))
+        reference = ranker.feature_map_.transform(ranker._scaled(states)) @ ranker.coef_
+        np.testing.assert_array_equal(ranker.decision_function(states), reference)

@@ -8,9 +8,11 @@ from diva.qutility import (
     QPolicy,
     Qutility,
     Transitions,
+    branch_transitions,
     close_pairs,
     model_based_agreement,
     order_by_gain,
+    same_state_pairs,
     sample_transitions,
     trajectory_transitions,
 )
@@ -131,6 +133,11 @@ def test_transitions_are_seeded_and_late_variant_has_two_actions():
     (["hill-car", "--method", "diva-mf", "--kappa", "0"], "--kappa"),
     (["hill-car", "--method", "diva-mf", "--kappa", "2"], "--kappa"),
     (["bicycle", "--method", "diva-mf", "--kappa", "nan"], "--kappa"),
+    (["bicycle", "--method", "diva-mf", "--q-pairs", "same-state", "--transitions", "4",
+      "--pairs", "1"], "--q-pairs same-state"),
+    (["bicycle", "--method", "diva-mf", "--q-pairs", "same-state", "--transitions", "50",
+      "--pairs", "101"], "--q-pairs same-state"),
+    (["bicycle", "--method", "diva-mf", "--q-pairs", "near"], "--q-pairs"),
     (["hill-car", "--method", "sarsa"], "--method"),
 ])
 def test_bad_model_free_cli_values(args, message, cli_error):
@@ -199,3 +206,89 @@ def test_qutility_ranks_given_pairs_as_it_ranks_its_own():
     for bad in ((i, j[:-1]), (i, i), (i, j + 300), ([], []), (i + 0.5, j)):
         with pytest.raises(diva.InvalidInputError):
             Qutility(n_actions=3).fit(transitions, ranker, pairs=bad)
+
+
+@pytest.mark.parametrize("along_falls", [False, True])
+def test_branch_transitions_try_every_action_from_each_state(along_falls):
+    from diva.tasks.randlov import RandlovBicycle
+
+    def branches(exact: bool):
+        bike = RandlovBicycle(seed=3)
+
+        def reset(rng):
+            bike.state[:] = rng.uniform(-0.03, 0.03, 4)
+
+        return branch_transitions(bike, reset, 30, hold=3, step=bike.act,
+                                  terminated=bike.fallen, seed=5, exact=bike if exact else None,
+                                  along_falls=along_falls)
+
+    observed, exact = branches(False), branches(True)
+    n = RandlovBicycle().n_actions
+    assert len(exact) == 30 * n
+    np.testing.assert_array_equal(exact.actions, np.tile(np.arange(n), 30))
+    for found in (observed, exact):  # one state per block of n rows
+        np.testing.assert_array_equal(found.states, np.repeat(found.states[::n], n, axis=0))
+    nominal = RandlovBicycle(seed=0)
+    for t in range(len(exact)):  # exact outcomes: the nominal model, held 3 steps
+        nominal.state[:] = exact.states[t]
+        for _ in range(3):
+            nominal.step(exact.actions[t])
+            if nominal.fallen():
+                break
+        np.testing.assert_array_equal(exact.outcomes[t], nominal.state)
+    assert not np.allclose(observed.outcomes, exact.outcomes)  # the rider's noise
+    starts = observed.states[::n]
+    if along_falls:  # each next state is one action's observed outcome from the last
+        follows = [np.any(np.all(observed.outcomes[k * n:(k + 1) * n] == starts[k + 1],
+                                 axis=1)) for k in range(len(starts) - 1)]
+        assert np.mean(follows) > 0.8  # (a run that fell restarts from the box)
+    else:
+        assert np.all(np.abs(starts) <= 0.03)
+    again = branches(True)
+    np.testing.assert_array_equal(again.outcomes, exact.outcomes)  # seeded
+
+
+def test_same_state_pairs_pair_the_outcomes_of_one_state():
+    rng = np.random.default_rng(0)
+    i, j = same_state_pairs(40, 5, 300, rng)
+    assert len(i) == 300 and np.all(i // 5 == j // 5) and np.all(i < j)
+    assert len(set(zip(i.tolist(), j.tolist(), strict=True))) == 300  # no pair twice
+    i, j = same_state_pairs(3, 5, 1000, rng)  # fewer exist: all of them
+    assert len(i) == 30 and np.array_equal(np.bincount(i // 5), [10, 10, 10])
+
+
+def test_same_state_qutility_on_randlov_ranks_the_given_pairs():
+    from diva.study.bicycle import default_variant, fit_qutility, learn
+
+    config = default_variant("randlov", method="diva-mf", q_pairs="same-state",
+                             transitions=500, pairs=400, q_hold=3, q_mirror=True,
+                             q_ranker="fast", steps=3)
+    learned = learn(config, 0)
+    fitted = [fit_qutility(config, learned.utility, np.random.default_rng(1))
+              for _ in range(2)]
+    assert fitted[0].pair_stats_["given_pairs"] == 400
+    assert fitted[0].pair_stats_["transitions"] == 500
+    states = np.random.default_rng(2).uniform(-0.02, 0.02, (5, 4))
+    np.testing.assert_array_equal(fitted[0].q_values(states), fitted[1].q_values(states))
+
+
+def test_branch_transitions_on_the_mujoco_bicycle_restore_each_branch():
+    from diva.mss import set_start
+    from diva.simulator import MuJoCoSimulator, preserved
+
+    env = tasks.load("bicycle", "balance", {"noise": 0.0, "random": 0})
+    env.reset()
+    world = MuJoCoSimulator.from_env(env, through_task=True)
+    start = lambda rng: rng.uniform(-0.02, 0.02, 4)  # noqa: E731
+    before = env.physics.get_state().copy()
+    with preserved(world) as sim:
+        found = [branch_transitions(sim, lambda rng: set_start(env, start, rng), 4, hold=2,
+                                    terminated=lambda: env.task.fallen(env.physics), seed=1,
+                                    exact=exact)
+                 for exact in (None, MuJoCoSimulator.from_env(env))]
+    np.testing.assert_array_equal(env.physics.get_state(), before)
+    np.testing.assert_array_equal(found[0].states, found[1].states)
+    # Without the rider's noise the task's step is the nominal one.
+    np.testing.assert_allclose(found[1].next_states, found[0].next_states, atol=1e-9)
+    outcomes = found[0].next_states.reshape(4, 5, 4)
+    assert all(len(np.unique(o.round(12), axis=0)) == 5 for o in outcomes)  # 5 actions

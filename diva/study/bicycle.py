@@ -37,7 +37,7 @@ from diva.mss import (
     set_start,
     simulate_sequences,
 )
-from diva.qutility import trajectory_transitions
+from diva.qutility import branch_transitions, same_state_pairs, trajectory_transitions
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import MAX_RUNS, METHODS, check_iterations, parallel, pipeline, validate_fields
@@ -137,6 +137,14 @@ class BicycleConfig:
             raise InvalidInputError(f"--rank-pairs: {error}") from None
         if self.method == "diva-mf":
             self.model_free.check_pairs()
+        if self.method == "diva-mf" and self.q_pairs == "same-state":
+            n = len(action_table(self.actions, 0.0))
+            states, most = self.transitions // n, self.transitions // n * n * (n - 1) // 2
+            if states < 1 or self.pairs > most:
+                raise InvalidInputError(
+                    f"--q-pairs same-state: {self.transitions:,} transitions make "
+                    f"{states:,} states of {n} actions and {most:,} same-state pairs; "
+                    f"--pairs {self.pairs:,} asks for more")
         check_iterations(self)
         check_real("initial_tilt (rad)", self.initial_tilt, -FALL_TILT, FALL_TILT,
                    low_open=True, high_open=True)
@@ -286,6 +294,12 @@ class BicycleTask(pipeline.Task):
                 np.array(list(controls.values())), CONTROL_SYMMETRY).tolist()}
         return transitions, {**keywords, "random_state": int(self.rng.integers(2**31))}
 
+    def qutility_pairs(self, model_free, transitions):
+        if model_free.q_pairs == "close":
+            return None
+        n = len(action_table(self.config.actions, 0.0))
+        return same_state_pairs(len(transitions) // n, n, model_free.pairs, self.rng)
+
     def greedy_runner(self, utility):
         """``(seed, start) -> Run``: one greedy run on `utility` of at most
         `config.iteration_steps`, to the fall."""
@@ -293,7 +307,9 @@ class BicycleTask(pipeline.Task):
 
     def transitions(self, model_free: ModelFree) -> list:
         """Transitions along random-control falls from the MSS start box (the late
-        variant, or each action held `q_hold` steps)."""
+        variant, or each action held `q_hold` steps); with same-state pairs, every action
+        held `q_hold` steps from each of ``transitions // n_actions`` states drawn in the
+        box (`diva.qutility.branch_transitions`)."""
         raise NotImplementedError
 
     def record(self, utility, path, meta: dict) -> str:
@@ -335,11 +351,16 @@ class MuJoCoBicycleTask(BicycleTask):
         env = self.env
         # Exact labels: the look-ahead's nominal simulator on the same physics.
         exact = MuJoCoSimulator.from_env(env) if model_free.q_labels == "exact" else None
+        reset = lambda rng: set_start(env, self.start, rng)  # noqa: E731
+        terminated = lambda: env.task.fallen(env.physics)  # noqa: E731
         with preserved(self.world) as sim:
+            if model_free.q_pairs == "same-state":
+                return branch_transitions(sim, reset, model_free.transitions // sim.n_actions,
+                                          hold=model_free.q_hold, terminated=terminated,
+                                          seed=self.rng, exact=exact)
             return trajectory_transitions(
-                sim, lambda rng: set_start(env, self.start, rng), model_free.transitions,
-                late=model_free.q_hold == 1, hold=model_free.q_hold,
-                terminated=lambda: env.task.fallen(env.physics), seed=self.rng, exact=exact)
+                sim, reset, model_free.transitions, late=model_free.q_hold == 1,
+                hold=model_free.q_hold, terminated=terminated, seed=self.rng, exact=exact)
 
     def episodes(self, policy, record, progress):
         (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed)
@@ -392,10 +413,15 @@ class RandlovTask(BicycleTask):
             bike.state[:] = self.start(rng)
 
         # Exact labels: the bike's own noise-free step (`act` adds the rider's noise).
+        exact = bike if model_free.q_labels == "exact" else None
+        if model_free.q_pairs == "same-state":
+            return branch_transitions(bike, reset, model_free.transitions // bike.n_actions,
+                                      hold=model_free.q_hold, step=bike.act,
+                                      terminated=bike.fallen, seed=self.rng, exact=exact)
         return trajectory_transitions(bike, reset, model_free.transitions,
                                       late=model_free.q_hold == 1, hold=model_free.q_hold,
                                       step=bike.act, terminated=bike.fallen, seed=self.rng,
-                                      exact=bike if model_free.q_labels == "exact" else None)
+                                      exact=exact)
 
     def policy(self, utility, qutility, planning):
         return utility, qutility  # what `randlov_episode` acts on

@@ -37,7 +37,7 @@ from diva.study.sections import (
     ranking=preset(Ranking, omit=("mirror",), gamma=1.0, C=10.0, n_pairs=2000),
     planning=preset(Planning, omit=("hold", *SAMPLING_FIELDS), depth=1),
     model_free=preset(ModelFree, omit=("q_hold", "q_mirror", "q_ranker", "q_labels",
-                                       "q_action_scale"),
+                                       "q_action_scale", "q_pairs"),
                       help={"transitions": "diva-mf: (s, a, s') from uniform random states",
                             "pairs": "diva-mf: kappa-close transition pairs (the paper's "
                                      "500)"},

@@ -82,6 +82,11 @@ class Task:
         task sets (``n_actions``, ``random_state``, ``features``, a mirror)."""
         raise NotImplementedError
 
+    def qutility_pairs(self, model_free: ModelFree, transitions):
+        """The transition pairs the Qutility ranks, ``(i, j)``; None (the default): the
+        κ-close pairs it draws itself."""
+        return None
+
     def policy(self, utility, qutility, planning: Planning):
         """The policy evaluated: greedy over `qutility` if given, else the planner of
         `planning` over `utility` (the look-ahead, or a sampling planner)."""
@@ -243,7 +248,8 @@ def fit_qutility(task: Task, model_free: ModelFree, utility) -> Qutility:
                         gamma=model_free.q_gamma, C=model_free.q_C,
                         action_scale=model_free.q_action_scale,
                         ranker=model_free.q_ranker, **keywords)
-    return qutility.fit(transitions, utility)
+    return qutility.fit(transitions, utility,
+                        pairs=task.qutility_pairs(model_free, transitions))
 
 
 def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,

@@ -160,6 +160,11 @@ class ModelFree:
                                              "simulator (a diagnosis: the labels without "
                                              "the task's noise)",
                                  choices=("observed", "exact"))
+    q_pairs: str = config_field("close", "diva-mf: the ranked pairs: κ-close transitions "
+                                         "(the paper), or every action tried from each of "
+                                         "transitions / actions states and paired within "
+                                         "one state (same-state)",
+                                choices=("close", "same-state"))
 
     def check(self) -> None:
         """Raises `InvalidInputError` for a non-positive q_gamma or q_C, or more pairs

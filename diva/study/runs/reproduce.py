@@ -92,6 +92,8 @@ class BicycleJob:
             del params["q_labels"]
         if params["q_action_scale"] == 1.0:
             del params["q_action_scale"]
+        if params["q_pairs"] == "close":
+            del params["q_pairs"]
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
 
     def config_hash(self) -> str:
