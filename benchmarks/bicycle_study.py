@@ -8,12 +8,13 @@
     python benchmarks/bicycle_study.py model-free > docs/bicycle_model_free.md
     python benchmarks/bicycle_study.py agreement > docs/bicycle_agreement.md
     python benchmarks/bicycle_study.py hold      > docs/bicycle_hold.md
+    python benchmarks/bicycle_study.py mf-goal   > docs/bicycle_mf_goal.md
 
 Every run learns its own utility from fresh MSS (seeded by the run's seed) and balances
 for up to `--steps` control steps. Each part uses its own seed block, none of which was
 used while choosing the MuJoCo default (the trial that chose it used seeds 300-319):
 default 1000+, ablation 2000+, recovery 3000+, model-free and agreement 4000+,
-diagnosis 5000+. A
+diagnosis 5000+, mf-goal 9400+ (its variants were screened on 9100+, 9200+ and 9300+). A
 table row names the `diva bicycle` command that reproduces it.
 """
 
@@ -492,11 +493,71 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
     return same / n_states, np.bincount(chosen, minlength=5)
 
 
+def same_state_rows(runs: int, steps: int) -> list[tuple[str, BicycleConfig]]:
+    """Part 6's rows: same-state pairs (`--q-pairs same-state`, 20,000 transitions = 4,000
+    states x 5 actions, 20,000 pairs, mirrored) by function class and labels, and the
+    look-ahead whose choice the Randløv gains describe."""
+    rows = []
+    for model, hold in (("randlov", 3), ("mujoco", 5)):
+        for ranker, labels in (("fast", "observed"), ("quadratic", "observed"),
+                               ("quadratic", "exact")):
+            name = {"fast": "Gaussian (Nyström, fast ranker)",
+                    "quadratic": "quadratic"}[ranker]
+            rows.append((f"{model}, {name}, {labels} labels", default_variant(
+                model, method="diva-mf", steps=steps, q_pairs="same-state", q_mirror=True,
+                q_hold=hold, q_ranker=ranker, q_labels=labels, transitions=20000,
+                pairs=20000)))
+        if model == "randlov":
+            rows.append(("randlov, the look-ahead the gains describe (depth 1, hold 3), "
+                         "simulator at decision time",
+                         default_variant(model, steps=steps, depth=1, hold=3)))
+    return rows
+
+
+def part_mf_goal(args, out):
+    """Part 6 of the model-free decomposition: same-state pairs at the goal's length, on
+    fresh seeds, by the Qutility's function class."""
+    runs, steps, seed = args.runs or 20, args.steps or 30000, 9400
+    rows = same_state_rows(runs, steps)
+    files = args.from_json.split(",") if args.from_json else [None] * len(rows)
+    if len(files) != len(rows):
+        raise SystemExit(f"mf-goal: --from-json takes {len(rows)} files, one per row")
+    out(f"Same-state pairs (`--q-pairs same-state`): every action tried from each of 4,000 "
+        f"states drawn in the MSS start box (θ, ω ~ U±0.05 rad, rates ~ U±0.2 rad/s), "
+        f"held 3 control steps on Randløv's equations and 5 on the MuJoCo bicycle (as "
+        f"each model-based look-ahead holds them), 20,000 pairs of one state's outcomes, "
+        f"the Qutility mirrored; the Gaussian class (one utility per action) against the "
+        f"quadratic one (`--q-ranker quadratic`: Q(s, a) = c_a + l_a·s + sᵀMs, the form a "
+        f"quadratic utility's gain takes under linear dynamics); observed labels against "
+        f"noise-free (exact) ones. {runs} runs of up to {steps:,} steps per row on fresh "
+        f"seeds (from {seed}); the runs that fell are listed as (seed, steps).\n\n"
+        "| row | balanced | median steps | fell (seed, steps) | wall s | command |\n"
+        "|---|---|---|---|---|---|\n")
+    for (label, config), path in zip(rows, files, strict=True):
+        text = command(config, runs, seed)
+        if path is None:
+            result = run_many(config, runs, seed=seed)
+        else:
+            with open(path) as handle:
+                result = json.load(handle)
+            got = result["config"]
+            same = all(got[f.name] == (list(v) if isinstance(v := getattr(config, f.name),
+                                                             tuple) else v)
+                       for f in dataclasses.fields(config))
+            if (not same or result["summary"]["runs"] != runs
+                    or result["episodes"][0]["seed"] != seed):
+                raise SystemExit(f"{os.path.basename(path)} is not the output of `{text}`")
+        s, episodes = result["summary"], result["episodes"]
+        fell = ", ".join(f"({e['seed']}, {e['steps']})" for e in episodes if not e["success"])
+        out(f"| {label} | {s['balanced']}/{runs} | {s['median_steps']:g} | {fell or 'none'} "
+            f"| {s['wall_s']:.0f} | `{text}` |\n")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
                                          "diagnosis", "model-free", "labels", "class",
-                                         "data", "agreement", "hold"))
+                                         "data", "agreement", "hold", "mf-goal"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--seconds", type=float, default=60.0,
@@ -507,7 +568,8 @@ def main():
     parser.add_argument("--from-json", metavar="PATH",
                         help="default: read the MuJoCo row from the --json output of its "
                              "`diva bicycle` command instead of rerunning it; hold: 4 "
-                             "such files, comma-separated (upright, 2°, 4°, 6°)")
+                             "such files, comma-separated (upright, 2°, 4°, 6°); "
+                             "mf-goal: one per row, in the page's order")
     args = parser.parse_args()
     out = sys.stdout.write
     start = time.perf_counter()

@@ -57,10 +57,7 @@ class FastRankSVM(RankSVM):
         used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)
         points = z[used]
         b, w = inverse[: len(better)], inverse[len(better):]
-        components = min(int(self.n_components), len(points))
-        self.feature_map_ = Nystroem(gamma=self.gamma_, n_components=components,
-                                     random_state=self.random_state).fit(points)
-        phi = self.feature_map_.transform(points)
+        phi = self._fit_map(points)
         count = len(points)
         c = float(self.C)
 
@@ -76,6 +73,14 @@ class FastRankSVM(RankSVM):
         self.coef_ = result.x
         self.n_iter_ = int(result.nit)
         self._expand()
+
+    def _fit_map(self, points: np.ndarray) -> np.ndarray:
+        """Fits the feature map on the constrained (scaled) states; returns their
+        features."""
+        components = min(int(self.n_components), len(points))
+        self.feature_map_ = Nystroem(gamma=self.gamma_, n_components=components,
+                                     random_state=self.random_state).fit(points)
+        return self.feature_map_.transform(points)
 
     def _expand(self) -> None:
         self.support_vectors_ = self.feature_map_.components_
@@ -156,11 +161,44 @@ class FastRankSVM(RankSVM):
         return ranker
 
 
+class QuadraticRankSVM(FastRankSVM):
+    """A ranking SVM on the explicit degree-2 monomials of the scaled input,
+    ``phi(z) = (1, z_i, z_i z_j for i <= j)``, solved in the primal as `FastRankSVM` (the
+    same loss and solver, this map instead of the Nyström one; `gamma` and `n_components`
+    unused).
+
+    On a `Qutility`'s input (state, one-hot action) it is
+    ``Q(s, a) = c_a + l_a . s + s' M s``: the form that a quadratic utility's gain takes
+    under linear dynamics, whose differences between actions — all that the greedy
+    choice reads — are linear in the state. Serves the Qutility (``q_ranker``); it is not
+    saved (the Qutility is refit with its run).
+
+    Attributes: `coef_`, the weights of the monomials; `n_iter_`, L-BFGS iterations."""
+
+    def _fit_map(self, points: np.ndarray) -> np.ndarray:
+        self.monomials_ = np.triu_indices(points.shape[1])
+        return self._features(points)
+
+    def _features(self, z: np.ndarray) -> np.ndarray:
+        i, j = self.monomials_
+        return np.hstack([np.ones((len(z), 1)), z, z[:, i] * z[:, j]])
+
+    def _expand(self) -> None:
+        pass  # no kernel expansion: the utility is the weighted monomials
+
+    def save(self, path) -> None:
+        raise NotImplementedError("a QuadraticRankSVM is not saved: it serves the "
+                                  "Qutility, which is refit with its run")
+
+
 RANKERS = ("exact", "fast")
+Q_RANKERS = (*RANKERS, "quadratic")  # the Qutility's rankers
 
 
 def make_ranker(kind: str, **params) -> RankSVM:
-    """An unfitted ranker: ``"exact"`` (`RankSVM`) or ``"fast"`` (`FastRankSVM`), with the
-    shared parameters `params` (gamma, C, constraints, n_pairs, random_state, ...)."""
-    check_choice("ranker", kind, RANKERS)
-    return (RankSVM if kind == "exact" else FastRankSVM)(**params)
+    """An unfitted ranker: ``"exact"`` (`RankSVM`), ``"fast"`` (`FastRankSVM`) or, for the
+    Qutility, ``"quadratic"`` (`QuadraticRankSVM`), with the shared parameters `params`
+    (gamma, C, constraints, n_pairs, random_state, ...)."""
+    check_choice("ranker", kind, Q_RANKERS)
+    return {"exact": RankSVM, "fast": FastRankSVM,
+            "quadratic": QuadraticRankSVM}[kind](**params)

@@ -272,6 +272,8 @@ CASES = (
     Case("size", ("hill-car", "--method", "diva-mf", "--pairs", "7000"), "6,000"),
     Case("size", ("bicycle", "--method", "diva-mf", "--transitions", "10", "--pairs", "46"),
          "pairs that 10 transitions make"),
+    Case("size", ("bicycle", "--recipe", "model-free", "--transitions", "100", "--pairs",
+                  "201"), "--q-pairs same-state: 100 transitions make 20 states"),
     Case("size", ("bicycle", "--iterations", "100", "--iteration-steps", "10000000"),
          "control steps, more than the 1,000,000,000"),
     Case("size", ("suite", "pendulum", "swingup", "--iteration-steps", "1000000000000"),

@@ -1,5 +1,6 @@
 """The MuJoCo default variant, feature selection, recovery starts, the mirrored Qutility."""
 
+import json
 import dataclasses
 import math
 
@@ -69,7 +70,8 @@ def test_start_from_a_given_tilt_is_honoured():
     assert states[0, 1] == pytest.approx(math.radians(4.0))
 
 
-def test_mirrored_qutility_is_exactly_symmetric_under_the_action_map():
+@pytest.mark.parametrize("ranker", ["exact", "quadratic"])
+def test_mirrored_qutility_is_exactly_symmetric_under_the_action_map(ranker):
     table = action_table("5", drive=0.0)
     mapping = reflected_actions(np.array(list(table.values())), CONTROL_SYMMETRY)
     np.testing.assert_array_equal(mapping, [0, 2, 1, 4, 3])  # steer and lean swap sides
@@ -78,7 +80,7 @@ def test_mirrored_qutility_is_exactly_symmetric_under_the_action_map():
     actions = rng.integers(5, size=400)
     outcomes = states + 0.01 * rng.normal(size=(400, 4))
     transitions = Transitions(states, actions, outcomes)
-    q = Qutility(n_actions=5, n_pairs=300, kappa=0.3, gamma=2.0, C=1.0,
+    q = Qutility(n_actions=5, n_pairs=300, kappa=0.3, gamma=2.0, C=1.0, ranker=ranker,
                  symmetry=SYMMETRY, action_map=mapping.tolist())
     q.fit(transitions, lambda s: -np.abs(s[:, 1]))
     probe = rng.normal(size=(50, 4)) * 0.05
@@ -152,3 +154,21 @@ def test_the_action_weight_reaches_the_qutility():
     assert [q.action_scale for q in fitted] == [1.0, 0.1]
     states = np.random.default_rng(2).uniform(-0.02, 0.02, (5, 4))
     assert not np.allclose(fitted[0].q_values(states), fitted[1].q_values(states))
+
+
+def test_the_model_free_recipe_is_the_model_free_variant_with_flags_on_top(capsys):
+    from diva import cli
+    from diva.study.bicycle import model_free_variant
+
+    code = cli.main(["bicycle", "--model", "randlov", "--recipe", "model-free", "--steps",
+                     "40", "--transitions", "1000", "--pairs", "800", "--runs", "1",
+                     "--jobs", "1", "--json"])
+    result = json.loads(capsys.readouterr().out)
+    assert code == 0
+    wanted = dataclasses.asdict(model_free_variant("randlov", steps=40, transitions=1000,
+                                                   pairs=800))
+    got = {k: tuple(v) if isinstance(v, list) else v for k, v in result["config"].items()}
+    assert all(got[k] == v for k, v in wanted.items())
+    assert got["method"] == "diva-mf" and got["q_ranker"] == "quadratic"
+    (episode,) = result["episodes"]
+    assert episode["pair_sampling"]["given_pairs"] == 800  # same-state pairs, as given

@@ -138,6 +138,7 @@ def test_transitions_are_seeded_and_late_variant_has_two_actions():
     (["bicycle", "--method", "diva-mf", "--q-pairs", "same-state", "--transitions", "50",
       "--pairs", "101"], "--q-pairs same-state"),
     (["bicycle", "--method", "diva-mf", "--q-pairs", "near"], "--q-pairs"),
+    (["bicycle", "--method", "diva-mf", "--q-ranker", "cubic"], "--q-ranker"),
     (["hill-car", "--method", "sarsa"], "--method"),
 ])
 def test_bad_model_free_cli_values(args, message, cli_error):
@@ -292,3 +293,25 @@ def test_branch_transitions_on_the_mujoco_bicycle_restore_each_branch():
     np.testing.assert_allclose(found[1].next_states, found[0].next_states, atol=1e-9)
     outcomes = found[0].next_states.reshape(4, 5, 4)
     assert all(len(np.unique(o.round(12), axis=0)) == 5 for o in outcomes)  # 5 actions
+
+
+def test_the_quadratic_qutility_reads_a_linear_choice_from_same_state_pairs():
+    # Every action from each 2-D state, shifted by +-0.1 along the first axis; the
+    # utility -(s - c)^2 makes the better action's choice linear in s: move toward c.
+    rng = np.random.default_rng(6)
+    starts = rng.uniform(-1, 1, (200, 2))
+    shift = np.array([[-0.1, 0.0], [0.1, 0.0]])
+    transitions = Transitions(np.repeat(starts, 2, axis=0), np.tile([0, 1], 200),
+                              (starts[:, None, :] + shift).reshape(-1, 2))
+    centre = np.array([0.3, 0.0])
+    utility = lambda s: -np.sum((s - centre) ** 2, axis=1)  # noqa: E731
+    q = Qutility(n_actions=2, ranker="quadratic", C=10.0).fit(
+        transitions, utility, pairs=same_state_pairs(200, 2, 200, rng))
+    probe = rng.uniform(-1, 1, (500, 2))
+    clear = np.abs(probe[:, 0] - centre[0]) > 0.05
+    wanted = (probe[:, 0] < centre[0]).astype(int)  # left of the centre: move right
+    assert np.array_equal(q.best_actions(probe)[clear], wanted[clear])
+    ranker = q.ranker_
+    assert ranker.coef_.shape == (1 + 4 + 10,)  # 1, z (2 + 2 one-hot), the 10 products
+    with pytest.raises(NotImplementedError):
+        ranker.save("unused.npz")

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from diva import cli
+from diva.study.bicycle import model_free_variant
 from diva.study.runs.reproduce import BICYCLE_ROWS, QUICK, BicycleJob, bicycle_jobs
 
 
@@ -52,6 +53,11 @@ def test_bicycle_jobs_have_one_key_per_row_and_seed():
     assert paper.command(3) == "diva bicycle --model mujoco --recipe paper --steps 200 --runs 3"
     assert BicycleJob("randlov", "diva", "diva-mf", 0).command(20) == \
         "diva bicycle --model randlov --method diva-mf --runs 20"
+    model_free = BicycleJob("randlov", "model-free", "diva-mf", 0)
+    assert model_free.command(20) == "diva bicycle --model randlov --recipe model-free --runs 20"
+    config = model_free.bicycle_config()
+    assert config == model_free_variant("randlov") and config.method == "diva-mf"
+    assert config.q_pairs == "same-state" and config.q_ranker == "quadratic"
 
 
 @pytest.mark.parametrize("case", ["out_is_a_file", "db_not_sqlite", "address_no_ray"])

@@ -72,7 +72,8 @@ def bicycle(args) -> int:
     """`diva bicycle`: learn utilities from MSS and balance the bicycle."""
     from diva.study.bicycle import BicycleConfig, run_many
 
-    base = bicycle_bases()["paper" if args.recipe == "paper" else args.model]
+    base = bicycle_bases()[{"paper": "paper", "diva": args.model,
+                            "model-free": f"{args.model} model-free"}[args.recipe]]
     changes = given(args, BicycleConfig, BICYCLE_FIXED)
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()

@@ -107,10 +107,11 @@ def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = 
 def bicycle_bases() -> dict:
     """The base settings `diva bicycle` starts from: each model's DIVA variant and the
     paper's recipe (its flags override one field of the chosen one)."""
-    from diva.study.bicycle import BicycleConfig, default_variant
+    from diva.study.bicycle import BicycleConfig, default_variant, model_free_variant
 
     return {"mujoco": default_variant("mujoco"), "randlov": default_variant("randlov"),
-            "paper": BicycleConfig()}
+            "mujoco model-free": model_free_variant("mujoco"),
+            "randlov model-free": model_free_variant("randlov"), "paper": BicycleConfig()}
 
 
 def _features(text: str) -> tuple[str, ...] | str:
@@ -205,8 +206,10 @@ def build_parser() -> argparse.ArgumentParser:
         "bicycle", help="learn utilities from Murphy sequences and balance the bicycle",
         description="Each run learns a new utility from fresh MSS and balances from upright "
                     "(or from --initial-tilt). --model picks the simulator and its DIVA "
-                    "variant (docs/bicycle.md); --recipe paper starts from the paper's "
-                    "recipe instead (20 MSS x 5 states from random states, no prior); every "
+                    "variant (docs/bicycle.md); --recipe model-free from its model-free "
+                    "variant (a Qutility decides, no simulator at decision time); --recipe "
+                    "paper from the paper's recipe instead (20 MSS x 5 states from random "
+                    "states, no prior); every "
                     "other option overrides one field of that setting (defaults shown per "
                     "setting).")
     _add_run_options(bike)
@@ -214,8 +217,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")
     bike.add_argument("--model", choices=MODELS, default="mujoco",
                       help="MuJoCo bicycle or Randløv's analytic equations (default mujoco)")
-    bike.add_argument("--recipe", choices=("diva", "paper"), default="diva",
-                      help="base setting: the model's DIVA variant or the paper's recipe "
+    bike.add_argument("--recipe", choices=("diva", "model-free", "paper"), default="diva",
+                      help="base setting: the model's DIVA variant, its model-free variant "
+                           "(method diva-mf, docs/bicycle_mf_goal.md) or the paper's recipe "
                            "(default diva)")
     bike.add_argument("--jobs", type=_n_jobs, default=-1,
                       help="parallel runs (default -1: all cores)")

@@ -6,7 +6,7 @@ pipeline of `diva.study.pipeline` with the bicycle's preset (`BicycleConfig`) an
 (`MuJoCoBicycleTask` on the MuJoCo bicycle, `diva.tasks.bicycle`; `RandlovTask` on
 Randløv's analytic equations, `diva.tasks.randlov`). `BicycleConfig()` is the paper's recipe;
 `default_variant(model)` the variant this project found to balance each model
-(docs/bicycle.md).
+(docs/bicycle.md), `model_free_variant(model)` its model-free one.
 
 Public pieces for benchmarks and recordings: `start_sampler`, `sample_sequences`,
 `bicycle_ranker`, `learn` (-> `Learned`), `fit_qutility`, `run_once`, `run_many`,
@@ -182,6 +182,26 @@ def default_variant(model: str, **changes) -> BicycleConfig:
                              constraints="sampled", n_pairs=2800, gamma=30.0, C=100.0,
                              depth=1, hold=5)
     return dataclasses.replace(base, **changes)
+
+
+# The model-free variant of each model (docs/bicycle_mf_goal.md): same-state pairs of
+# 4,000 box states x 5 actions, each held as the model's look-ahead holds it, ranked by a
+# mirrored quadratic Qutility.
+MODEL_FREE_VARIANT = {
+    model: dict(method="diva-mf", q_pairs="same-state", q_mirror=True, q_hold=hold,
+                q_ranker="quadratic", transitions=20000, pairs=20000)
+    for model, hold in (("randlov", 3), ("mujoco", 5))}
+
+
+def model_free_variant(model: str, **changes) -> BicycleConfig:
+    """`default_variant(model)` with this project's model-free DIVA (method 'diva-mf'):
+    every action tried from each of 4,000 states in the MSS start box, held 3 control
+    steps on Randløv's equations and 5 on the MuJoCo bicycle, 20,000 pairs of one state's
+    outcomes ranked by the gain of the model's utility, the Qutility mirrored and
+    quadratic in (state, action) (docs/bicycle_mf_goal.md)."""
+    if model not in MODELS:
+        raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
+    return default_variant(model, **{**MODEL_FREE_VARIANT[model], **changes})
 
 
 def start_sampler(config: BicycleConfig):

@@ -21,7 +21,7 @@ import inspect
 
 from diva.checks import check_kappa, check_real
 from diva.errors import InvalidInputError
-from diva.fast_ranking import RANKERS
+from diva.fast_ranking import Q_RANKERS, RANKERS
 from diva.iteration import EVENTS, MAX_ITERATION_RUNS, MAX_ITERATIONS
 from diva.lookahead import MAX_HOLD, check_lookahead
 from diva.mss import MAX_MSS_STATES
@@ -151,7 +151,9 @@ class ModelFree:
     q_mirror: bool = config_field(False, "diva-mf: mirror the Qutility through the task's "
                                          "symmetry (actions reflected with the state)")
     q_ranker: str = config_field("exact", "diva-mf: the Qutility's ranker (fast: for many "
-                                          "pairs)", choices=RANKERS)
+                                          "pairs; quadratic: on the degree-2 monomials of "
+                                          "state and action, as fast)",
+                                 choices=Q_RANKERS)
     q_action_scale: float = config_field(1.0, "diva-mf: weight of the action's one-hot in "
                                               "the Qutility's kernel (large: one utility "
                                               "per action; small: shared between actions)")

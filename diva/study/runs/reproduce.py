@@ -3,7 +3,8 @@
 Parts, in order: Fig. 1 (the hill car's utility, values and decision maps at friction
 0.01), the friction sweep of Fig. 2 (DIVA, model-free DIVA, DIVA with rank iteration,
 SARSA(λ)), its figure and tables with the oracle's optimality ratios, and the bicycle
-table (the paper's recipe, this project's variant and model-free DIVA on both models).
+table (the paper's recipe, this project's variant, the paper's model-free DIVA and this
+project's model-free variant on both models).
 Every sweep and bicycle run is one row of the resumable SQLite store (`ResultStore`), so a
 rerun computes only what is missing and the pages are regenerated from the stored rows;
 results are bit-identical by seed, whichever run wrote them.
@@ -69,7 +70,8 @@ class BicycleJob:
     Quacks like `diva.study.runs.jobs.Job` for the store (`friction` is 0: no hill car)."""
 
     model: str
-    recipe: str  # "paper" (BicycleConfig()) or "diva" (default_variant(model))
+    recipe: str  # "paper" (BicycleConfig()), "diva" (default_variant(model)) or
+    #              "model-free" (model_free_variant(model))
     method: str  # "diva" or "diva-mf"
     seed: int
     steps: int = 30000
@@ -77,10 +79,11 @@ class BicycleJob:
 
     def bicycle_config(self):
         """The `BicycleConfig` of the row."""
-        from diva.study.bicycle import BicycleConfig, default_variant
+        from diva.study.bicycle import BicycleConfig, default_variant, model_free_variant
 
-        base = (BicycleConfig(model=self.model) if self.recipe == "paper"
-                else default_variant(self.model))
+        base = {"paper": lambda: BicycleConfig(model=self.model),
+                "diva": lambda: default_variant(self.model),
+                "model-free": lambda: model_free_variant(self.model)}[self.recipe]()
         return dataclasses.replace(base, method=self.method, steps=self.steps)
 
     def config(self) -> dict:
@@ -102,8 +105,9 @@ class BicycleJob:
 
     def command(self, runs: int) -> str:
         """The `diva bicycle` command that runs the row."""
-        recipe = " --recipe paper" if self.recipe == "paper" else ""
-        method = " --method diva-mf" if self.method == "diva-mf" else ""
+        recipe = "" if self.recipe == "diva" else f" --recipe {self.recipe}"
+        method = (" --method diva-mf" if self.method == "diva-mf"
+                  and self.recipe != "model-free" else "")
         steps = "" if self.steps == 30000 else f" --steps {self.steps}"
         return f"diva bicycle --model {self.model}{recipe}{method}{steps} --runs {runs}"
 
@@ -119,7 +123,7 @@ class BicycleJob:
 
 BICYCLE_ROWS = tuple((model, recipe, method) for model in ("mujoco", "randlov")
                      for recipe, method in (("paper", "diva"), ("diva", "diva"),
-                                            ("paper", "diva-mf")))
+                                            ("paper", "diva-mf"), ("model-free", "diva-mf")))
 
 
 def bicycle_jobs(protocol: Protocol) -> list[BicycleJob]:
@@ -143,8 +147,9 @@ def bicycle_table(db, jobs: list[BicycleJob], runs: int) -> str:
         found = [row for _, row in mine]
         steps = [r["steps"] for r in found]
         truth = np.mean([r["metrics"]["label_truthfulness"] for r in found])
-        name = {"paper": "the paper's recipe", "diva": "this project's variant"}[recipe]
-        name += ", model-free" if method == "diva-mf" else ""
+        name = {"paper": "the paper's recipe", "diva": "this project's variant",
+                "model-free": "this project's model-free variant"}[recipe]
+        name += ", model-free" if method == "diva-mf" and recipe == "paper" else ""
         lines.append(f"| {model}, {name} | `{mine[0][0].command(runs)}` | "
                      f"{sum(r['success'] for r in found)}/{len(found)} | "
                      f"{np.median(steps):g} | {truth:.2f} |\n")
