@@ -34,7 +34,13 @@ from diva.baselines import discrete_steering
 from diva.evaluation import evaluate
 from diva.lookahead import LookAhead
 from diva.simulator import MuJoCoSimulator
-from diva.study.bicycle import BicycleConfig, default_variant, learn, run_many
+from diva.study.bicycle import (
+    BicycleConfig,
+    default_variant,
+    learn,
+    model_free_variant,
+    run_many,
+)
 from diva.tasks.randlov import RandlovBicycle
 
 HEADER = ("| command | balanced | median steps | label truthfulness | MSS states (first "
@@ -67,10 +73,11 @@ def _exact(value: float) -> str:
 
 
 def command(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva") -> str:
-    base = BicycleConfig() if recipe == "paper" else default_variant(config.model)
+    base = {"paper": BicycleConfig, "diva": lambda: default_variant(config.model),
+            "model-free": lambda: model_free_variant(config.model)}[recipe]()
     extra = flags(config, base)
-    return (f"diva bicycle --model {config.model}" + (" --recipe paper" if recipe == "paper"
-                                                      else "")
+    return (f"diva bicycle --model {config.model}" + (f" --recipe {recipe}"
+                                                      if recipe != "diva" else "")
             + (f" {extra}" if extra else "") + f" --runs {runs} --seed {seed}")
 
 
@@ -493,24 +500,22 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
     return same / n_states, np.bincount(chosen, minlength=5)
 
 
-def same_state_rows(runs: int, steps: int) -> list[tuple[str, BicycleConfig]]:
-    """Part 6's rows: same-state pairs (`--q-pairs same-state`, 20,000 transitions = 4,000
-    states x 5 actions, 20,000 pairs, mirrored) by function class and labels, and the
-    look-ahead whose choice the Randløv gains describe."""
+def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
+    """Part mf-goal's rows (label, config, recipe): same-state pairs (the model-free
+    recipe, `model_free_variant`) by function class and labels, and the look-ahead whose
+    choice the Randløv gains describe."""
     rows = []
-    for model, hold in (("randlov", 3), ("mujoco", 5)):
+    for model in ("randlov", "mujoco"):
         for ranker, labels in (("fast", "observed"), ("quadratic", "observed"),
                                ("quadratic", "exact")):
             name = {"fast": "Gaussian (Nyström, fast ranker)",
-                    "quadratic": "quadratic"}[ranker]
-            rows.append((f"{model}, {name}, {labels} labels", default_variant(
-                model, method="diva-mf", steps=steps, q_pairs="same-state", q_mirror=True,
-                q_hold=hold, q_ranker=ranker, q_labels=labels, transitions=20000,
-                pairs=20000)))
+                    "quadratic": "quadratic (the recipe)"}[ranker]
+            rows.append((f"{model}, {name}, {labels} labels", model_free_variant(
+                model, steps=steps, q_ranker=ranker, q_labels=labels), "model-free"))
         if model == "randlov":
             rows.append(("randlov, the look-ahead the gains describe (depth 1, hold 3), "
                          "simulator at decision time",
-                         default_variant(model, steps=steps, depth=1, hold=3)))
+                         default_variant(model, steps=steps, depth=1, hold=3), "diva"))
     return rows
 
 
@@ -518,7 +523,7 @@ def part_mf_goal(args, out):
     """Part 6 of the model-free decomposition: same-state pairs at the goal's length, on
     fresh seeds, by the Qutility's function class."""
     runs, steps, seed = args.runs or 20, args.steps or 30000, 9400
-    rows = same_state_rows(runs, steps)
+    rows = same_state_rows(steps)
     files = args.from_json.split(",") if args.from_json else [None] * len(rows)
     if len(files) != len(rows):
         raise SystemExit(f"mf-goal: --from-json takes {len(rows)} files, one per row")
@@ -530,11 +535,15 @@ def part_mf_goal(args, out):
         f"quadratic one (`--q-ranker quadratic`: Q(s, a) = c_a + l_a·s + sᵀMs, the form a "
         f"quadratic utility's gain takes under linear dynamics); observed labels against "
         f"noise-free (exact) ones. {runs} runs of up to {steps:,} steps per row on fresh "
-        f"seeds (from {seed}); the runs that fell are listed as (seed, steps).\n\n"
+        f"seeds (from {seed}); the runs that fell are listed as (seed, steps)."
+        + (" Each row was read from the `--json` output of a `diva bicycle` command with "
+           "exactly the row's configuration (checked field by field); wall s is that "
+           "command's wall clock with 2 workers (the cores were shared with other jobs)."
+           if args.from_json else "") + "\n\n"
         "| row | balanced | median steps | fell (seed, steps) | wall s | command |\n"
         "|---|---|---|---|---|---|\n")
-    for (label, config), path in zip(rows, files, strict=True):
-        text = command(config, runs, seed)
+    for (label, config, recipe), path in zip(rows, files, strict=True):
+        text = command(config, runs, seed, recipe)
         if path is None:
             result = run_many(config, runs, seed=seed)
         else:

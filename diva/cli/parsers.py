@@ -270,7 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Runs Fig. 1, the friction sweep of Fig. 2 (diva, diva-mf, diva-iter, "
                     "sarsa; 13 frictions x 20 runs), its figure and tables with the "
                     "oracle's optimality ratios, and the bicycle table (the paper's "
-                    "recipe, this project's variant and model-free DIVA on both models, 20 "
+                    "recipe, this project's variant, the paper's model-free DIVA and this "
+                    "project's model-free variant on both models, 20 "
                     "runs of up to 30,000 steps per row), then writes the pages. Runs "
                     "already in --db are not run again. --quick: the same parts on a few "
                     "runs (a smoke test, minutes).")

@@ -139,7 +139,8 @@ class ModelFree:
 
     transitions: int = config_field(1000, "diva-mf: transitions (s, a, s')",
                                     maximum=MAX_MSS_STATES)
-    pairs: int = config_field(500, "diva-mf: kappa-close transition pairs")
+    pairs: int = config_field(500, "diva-mf: transition pairs ranked (kappa-close, or "
+                                   "same-state ones with --q-pairs same-state)")
     kappa: float = config_field(0.1, "diva-mf: closeness, a fraction of the state "
                                      "diameter, in (0, 1]", check=check_kappa)
     q_gamma: float = config_field(5.0, "diva-mf: kernel width of the Qutility")
