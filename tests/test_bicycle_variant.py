@@ -1,7 +1,7 @@
 """The MuJoCo default variant, feature selection, recovery starts, the mirrored Qutility."""
 
-import json
 import dataclasses
+import json
 import math
 
 import numpy as np
