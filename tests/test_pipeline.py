@@ -30,7 +30,7 @@ def test_every_documented_run_keeps_its_key_in_the_committed_store():
     finally:
         store.close()
     missing = [job for job in jobs if (job.config_hash(), job.seed) not in stored]
-    assert len(jobs) == 1250 and not missing, missing[:3]
+    assert len(jobs) == 1290 and not missing, missing[:3]
 
 
 def test_sections_read_back_the_flat_fields_with_each_presets_defaults():
