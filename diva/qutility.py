@@ -357,8 +357,10 @@ class Qutility(BaseEstimator):
         `action_map`: then ``Q(g s, m(a)) = Q(s, a)`` exactly (every constraint is also
         fed mirrored, and `q_values` averages a state-action with its mirror image).
       action_map: the action permutation ``m`` of the reflection (a sequence, ``m[a]``).
-      ranker: ``"exact"`` (`RankSVM`, at most a few thousand pairs) or ``"fast"``
-        (`FastRankSVM`, linear in the pairs).
+      ranker: ``"exact"`` (`RankSVM`, at most a few thousand pairs), ``"fast"``
+        (`FastRankSVM`, linear in the pairs) or ``"quadratic"`` (`QuadraticRankSVM`: as
+        fast, on the degree-2 monomials of state and one-hot action, so
+        ``Q(s, a) = c_a + l_a . s + s' M s``; `gamma` unused).
 
     Attributes:
       ranker_: the fitted ranker on state-action inputs.
