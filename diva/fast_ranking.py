@@ -190,6 +190,10 @@ class QuadraticRankSVM(FastRankSVM):
         raise NotImplementedError("a QuadraticRankSVM is not saved: it serves the "
                                   "Qutility, which is refit with its run")
 
+    @classmethod
+    def load(cls, path) -> QuadraticRankSVM:
+        raise NotImplementedError("a QuadraticRankSVM is not saved, so none is loaded")
+
 
 RANKERS = ("exact", "fast")
 Q_RANKERS = (*RANKERS, "quadratic")  # the Qutility's rankers

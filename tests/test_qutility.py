@@ -315,3 +315,5 @@ def test_the_quadratic_qutility_reads_a_linear_choice_from_same_state_pairs():
     assert ranker.coef_.shape == (1 + 4 + 10,)  # 1, z (2 + 2 one-hot), the 10 products
     with pytest.raises(NotImplementedError):
         ranker.save("unused.npz")
+    with pytest.raises(NotImplementedError):
+        type(ranker).load("unused.npz")
