@@ -9,6 +9,7 @@
     python benchmarks/bicycle_study.py agreement > docs/bicycle_agreement.md
     python benchmarks/bicycle_study.py hold      > docs/bicycle_hold.md
     python benchmarks/bicycle_study.py mf-goal   > docs/bicycle_mf_goal.md
+    python benchmarks/bicycle_study.py timestep  > docs/bicycle_timestep_balance.md
 
 Every run learns its own utility from fresh MSS (seeded by the run's seed) and balances
 for up to `--steps` control steps. Each part uses its own seed block, none of which was
@@ -412,7 +413,6 @@ def part_hold(args, out):
     and recovery counts on the same seeds."""
     runs, steps = args.runs or 20, args.steps or 30000
     files = args.from_json.split(",") if args.from_json else [None] * 4
-    kept = []
     if len(files) != 4:
         raise SystemExit("hold: --from-json takes 4 files (upright, 2°, 4°, 6°)")
     out("The MuJoCo default with a 3-step hold (`--hold 3`) on the default's own seed "
@@ -422,10 +422,20 @@ def part_hold(args, out):
         "with `--jobs 1`, one worker; the results do not depend on the workers).\n\n"
         "| start | hold 3 balanced | hold 3 median steps | wall s | command | default "
         "(hold 5) balanced |\n|---|---|---|---|---|---|\n")
+    kept = against_default(out, runs, steps, files, {"hold": 3})
+    out(f"\nHold 3 keeps the default's count in {sum(kept)} of {len(kept)} rows"
+        + ("; it is adopted only where it keeps all of them.\n" if not all(kept) else ".\n"))
+
+
+def against_default(out, runs: int, steps: int, files: list, change: dict) -> list[bool]:
+    """The rows of a cheaper MuJoCo default (`change` to `default_variant("mujoco")`) from
+    upright and each initial tilt, each with the default's count on the same seeds;
+    returns, per row, whether the count is kept."""
+    kept = []
     for tilt, path in zip((0.0, 2.0, 4.0, 6.0), files, strict=True):
         seed = 1000 if tilt == 0.0 else 3000
-        config = default_variant("mujoco", hold=3, initial_tilt=math.radians(tilt),
-                                 steps=steps)
+        config = default_variant("mujoco", initial_tilt=math.radians(tilt), steps=steps,
+                                 **change)
         text = command(config, runs, seed)
         if path is None:
             result = run_many(config, runs, seed=seed)
@@ -433,7 +443,7 @@ def part_hold(args, out):
             with open(path) as handle:
                 result = json.load(handle)
             if (result["summary"]["runs"] != runs or result["episodes"][0]["seed"] != seed
-                    or result["config"]["hold"] != 3
+                    or any(result["config"][k] != v for k, v in change.items())
                     or not math.isclose(result["config"]["initial_tilt"],
                                         math.radians(tilt))):
                 raise SystemExit(f"{os.path.basename(path)} is not the output of `{text}`")
@@ -442,8 +452,30 @@ def part_hold(args, out):
         kept.append(s["balanced"] >= int(count.split("/")[0]))
         out(f"| {'upright' if tilt == 0 else f'{tilt:g}°'} | {s['balanced']}/{runs} | "
             f"{s['median_steps']:g} | {s['wall_s']:.0f} | `{text}` | {count} ({page}) |\n")
-    out(f"\nHold 3 keeps the default's count in {sum(kept)} of {len(kept)} rows"
-        + ("; it is adopted only where it keeps all of them.\n" if not all(kept) else ".\n"))
+    return kept
+
+
+def part_timestep(args, out):
+    """Issue 27's cheaper physics: the whole MuJoCo default run (its MSS, utility,
+    look-ahead and episode) at a 5 ms timestep, 2 physics steps per control step instead
+    of 5, against the default's balance and recovery counts on the same seeds."""
+    runs, steps = args.runs or 20, args.steps or 30000
+    files = args.from_json.split(",") if args.from_json else [None] * 4
+    if len(files) != 4:
+        raise SystemExit("timestep: --from-json takes 4 files (upright, 2°, 4°, 6°)")
+    out("The MuJoCo default run entirely at a 5 ms physics timestep (`--timestep 0.005`: "
+        "the MSS, the look-ahead's leaves and the episode; the fidelity of 5 ms is in "
+        f"docs/bicycle_timestep.md) on the default's own seed blocks ({runs} runs per "
+        f"row, {steps:,} steps): upright from seed 1000, each initial tilt from seed "
+        "3000. The default's counts on the same seeds come from the page named beside "
+        "them; wall s is the row's wall clock with 2 workers (not a timing: the cores "
+        "were shared with other jobs; the cost per step of each timestep is in "
+        "docs/PERFORMANCE.md).\n\n"
+        "| start | 5 ms balanced | 5 ms median steps | wall s | command | default (2 ms) "
+        "balanced |\n|---|---|---|---|---|---|\n")
+    kept = against_default(out, runs, steps, files, {"timestep": 0.005})
+    out(f"\nThe 5 ms timestep keeps the default's count in {sum(kept)} of {len(kept)} "
+        "rows.\n")
 
 
 def part_agreement(args, out):
@@ -566,7 +598,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
                                          "diagnosis", "model-free", "labels", "class",
-                                         "data", "agreement", "hold", "mf-goal"))
+                                         "data", "agreement", "hold", "mf-goal",
+                                         "timestep"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--seconds", type=float, default=60.0,

@@ -97,6 +97,20 @@ def action_table(actions: str, drive: float) -> collections.OrderedDict:
         (name, np.array([t, d, drive])) for name, (t, d) in pairs.items())
 
 
+MODEL_TIMESTEP = 0.002  # s: bicycle.xml sets none, so MuJoCo's default
+
+
+def check_timestep(timestep: float) -> float:
+    """`timestep` (s), if it is in (0, 0.01] and a whole fraction of the 0.01 s control
+    step; raises `InvalidInputError` otherwise."""
+    timestep = check_real("timestep (s)", timestep, 0.0, _CONTROL_TIMESTEP, low_open=True)
+    sub_steps = _CONTROL_TIMESTEP / timestep
+    if abs(sub_steps - round(sub_steps)) > 1e-9:
+        raise InvalidInputError(f"timestep must divide the {_CONTROL_TIMESTEP} s control "
+                                f"step, got {timestep}")
+    return timestep
+
+
 @SUITE.add("benchmarking")
 def balance(time_limit=_DEFAULT_TIME_LIMIT, actions="5", noise=_NOISE, random_start=False,
             initial_state=None, speed=SPEED, timestep=None, random=None,
@@ -109,12 +123,7 @@ def balance(time_limit=_DEFAULT_TIME_LIMIT, actions="5", noise=_NOISE, random_st
     speed = check_real("speed (m/s)", speed, 0.0, _MAX_SPEED, low_open=True)
     physics = Physics.from_xml_string(*get_model_and_assets())
     if timestep is not None:
-        timestep = check_real("timestep (s)", timestep, 0.0, _CONTROL_TIMESTEP, low_open=True)
-        sub_steps = _CONTROL_TIMESTEP / timestep
-        if abs(sub_steps - round(sub_steps)) > 1e-9:
-            raise InvalidInputError(f"timestep must divide the {_CONTROL_TIMESTEP} s control "
-                                    f"step, got {timestep}")
-        physics.model.opt.timestep = timestep
+        physics.model.opt.timestep = check_timestep(timestep)
     task = Balance(actions=actions, noise=noise, random_start=random_start,
                    initial_state=initial_state, speed=float(speed),
                    drive=speed / physics.tyre_radius(), random=random)

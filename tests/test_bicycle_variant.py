@@ -172,3 +172,20 @@ def test_the_model_free_recipe_is_the_model_free_variant_with_flags_on_top(capsy
     assert got["method"] == "diva-mf" and got["q_ranker"] == "quadratic"
     (episode,) = result["episodes"]
     assert episode["pair_sampling"]["given_pairs"] == 800  # same-state pairs, as given
+
+
+def test_the_timestep_reaches_the_whole_mujoco_run_and_is_checked(cli_error):
+    from diva.study.bicycle import make_env
+    from diva.tasks.bicycle import MODEL_TIMESTEP
+
+    coarse = default_variant("mujoco", timestep=0.005)
+    env = make_env(coarse, 0)
+    assert env.physics.model.opt.timestep == 0.005 and env._n_sub_steps == 2
+    assert make_env(default_variant("mujoco"), 0).physics.model.opt.timestep == MODEL_TIMESTEP
+    learned = learn(dataclasses.replace(coarse, mss=2, length=5, until="length"), 0)
+    assert learned.env.physics.model.opt.timestep == 0.005  # the MSS run at 5 ms
+    for args, message in ((["--timestep", "0.003"], "must divide"),
+                          (["--timestep", "0"], "timestep"),
+                          (["--model", "randlov", "--timestep", "0.005"], "MuJoCo")):
+        code, err = cli_error(["bicycle", *args])
+        assert code == 2 and message in err and "Traceback" not in err

@@ -55,10 +55,12 @@ from diva.tasks.bicycle import (
     CONTROL_SYMMETRY,
     FALL_TILT,
     MAX_START_RATE,
+    MODEL_TIMESTEP,
     MSS_START,
     STATE_NAMES,
     SYMMETRY,
     action_table,
+    check_timestep,
 )
 from diva.tasks.randlov import DT as RANDLOV_DT
 from diva.tasks.randlov import RandlovBicycle
@@ -114,6 +116,10 @@ class BicycleConfig:
                          choices=METHODS)
     q_features: tuple[str, ...] | None = _field(
         None, "diva-mf: state components the Qutility sees (all: every one)")
+    timestep: float = _field(MODEL_TIMESTEP, "MuJoCo bicycle: physics timestep (s) of the "
+                                             "whole run, a whole fraction of the 0.01 s "
+                                             "control step (the model's own: 0.002)",
+                             check=check_timestep)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
@@ -148,6 +154,9 @@ class BicycleConfig:
         check_iterations(self)
         check_real("initial_tilt (rad)", self.initial_tilt, -FALL_TILT, FALL_TILT,
                    low_open=True, high_open=True)
+        if self.model != "mujoco" and self.timestep != MODEL_TIMESTEP:
+            raise InvalidInputError("--timestep is the MuJoCo bicycle's; Randløv's equations "
+                                    "step by their own 0.01 s Euler step")
 
     @property
     def initial_state(self) -> np.ndarray:
@@ -259,6 +268,8 @@ def make_env(config: BicycleConfig, seed: int):
     return tasks.load("bicycle", "balance", {
         "random": seed, "actions": config.actions,
         "initial_state": config.initial_state if config.initial_tilt else None,
+        # The model's own timestep is not set again: the same physics, bit for bit.
+        "timestep": None if config.timestep == MODEL_TIMESTEP else config.timestep,
         # A hair over the limit so that float rounding cannot cut the last step.
         "time_limit": (config.steps + 0.5) * 0.01})
 

@@ -88,6 +88,8 @@ class BicycleJob:
 
     def config(self) -> dict:
         """The full configuration of the run, without its seed."""
+        from diva.tasks.bicycle import MODEL_TIMESTEP
+
         params = dataclasses.asdict(self.bicycle_config())
         params["features"] = list(params["features"] or []) or None
         # Runs from before these choices keep their keys.
@@ -97,6 +99,8 @@ class BicycleJob:
             del params["q_action_scale"]
         if params["q_pairs"] == "close":
             del params["q_pairs"]
+        if params["timestep"] == MODEL_TIMESTEP:
+            del params["timestep"]
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
 
     def config_hash(self) -> str:
