@@ -561,8 +561,10 @@ def part_mf_goal(args, out):
         raise SystemExit(f"mf-goal: --from-json takes {len(rows)} files, one per row")
     out(f"Same-state pairs (`--q-pairs same-state`): every action tried from each of 4,000 "
         f"states drawn in the MSS start box (θ, ω ~ U±0.05 rad, rates ~ U±0.2 rad/s), "
-        f"held 3 control steps on Randløv's equations and 5 on the MuJoCo bicycle (as "
-        f"each model-based look-ahead holds them), 20,000 pairs of one state's outcomes, "
+        f"held 3 control steps on Randløv's equations (as the depth-1 look-ahead of the "
+        f"fourth row; the model's default plans depth 2 without a hold) and 5 on the MuJoCo "
+        f"bicycle (as its default look-ahead holds them), 20,000 pairs of one state's "
+        f"outcomes, "
         f"the Qutility mirrored; the Gaussian class (one utility per action) against the "
         f"quadratic one (`--q-ranker quadratic`: Q(s, a) = c_a + l_a·s + sᵀMs, the form a "
         f"quadratic utility's gain takes under linear dynamics); observed labels against "
@@ -581,7 +583,8 @@ def part_mf_goal(args, out):
         else:
             with open(path) as handle:
                 result = json.load(handle)
-            got = result["config"]
+            # A field added after the file was written is at its default there.
+            got = {f.name: f.default for f in dataclasses.fields(config)} | result["config"]
             same = all(got[f.name] == (list(v) if isinstance(v := getattr(config, f.name),
                                                              tuple) else v)
                        for f in dataclasses.fields(config))

@@ -194,8 +194,9 @@ def default_variant(model: str, **changes) -> BicycleConfig:
 
 
 # The model-free variant of each model (docs/bicycle_mf_goal.md): same-state pairs of
-# 4,000 box states x 5 actions, each held as the model's look-ahead holds it, ranked by a
-# mirrored quadratic Qutility.
+# 4,000 box states x 5 actions, each held 3 control steps on Randløv's equations (its
+# depth-1 hold-3 look-ahead balances 20/20 on the same utilities) and 5 on MuJoCo (as its
+# default look-ahead holds them), ranked by a mirrored quadratic Qutility.
 MODEL_FREE_VARIANT = {
     model: dict(method="diva-mf", q_pairs="same-state", q_mirror=True, q_hold=hold,
                 q_ranker="quadratic", transitions=20000, pairs=20000)
