@@ -40,6 +40,7 @@ from diva.study.bicycle import (
     default_variant,
     learn,
     model_free_variant,
+    recipe_config,
     run_many,
 )
 from diva.tasks.randlov import RandlovBicycle
@@ -74,9 +75,7 @@ def _exact(value: float) -> str:
 
 
 def command(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva") -> str:
-    base = {"paper": BicycleConfig, "diva": lambda: default_variant(config.model),
-            "model-free": lambda: model_free_variant(config.model)}[recipe]()
-    extra = flags(config, base)
+    extra = flags(config, recipe_config(recipe, config.model))
     return (f"diva bicycle --model {config.model}" + (f" --recipe {recipe}"
                                                       if recipe != "diva" else "")
             + (f" {extra}" if extra else "") + f" --runs {runs} --seed {seed}")

@@ -9,7 +9,7 @@ import time
 
 from diva.checks import check_output_file, check_output_folder
 from diva.cli.output import echo, emit, print_iterations, print_json, record
-from diva.cli.parsers import BICYCLE_FIXED, SUITE_FIXED, bicycle_bases, given
+from diva.cli.parsers import BICYCLE_FIXED, SUITE_FIXED, given
 from diva.errors import InvalidInputError
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
@@ -70,10 +70,9 @@ def _print_hill_car(result: dict) -> None:
 
 def bicycle(args) -> int:
     """`diva bicycle`: learn utilities from MSS and balance the bicycle."""
-    from diva.study.bicycle import BicycleConfig, run_many
+    from diva.study.bicycle import BicycleConfig, recipe_config, run_many
 
-    base = bicycle_bases()[{"paper": "paper", "diva": args.model,
-                            "model-free": f"{args.model} model-free"}[args.recipe]]
+    base = recipe_config(args.recipe, args.model)
     changes = given(args, BicycleConfig, BICYCLE_FIXED)
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()

@@ -105,13 +105,16 @@ def _add_run_options(parser: argparse.ArgumentParser, rrd_default: str | None = 
 
 
 def bicycle_bases() -> dict:
-    """The base settings `diva bicycle` starts from: each model's DIVA variant and the
-    paper's recipe (its flags override one field of the chosen one)."""
-    from diva.study.bicycle import BicycleConfig, default_variant, model_free_variant
+    """The base settings `diva bicycle` starts from, named as `--help` shows their
+    defaults: each model's DIVA variant and model-free variant, and the paper's recipe
+    (`recipe_config`; the flags override one field of the chosen one)."""
+    from diva.study.bicycle import recipe_config
 
-    return {"mujoco": default_variant("mujoco"), "randlov": default_variant("randlov"),
-            "mujoco model-free": model_free_variant("mujoco"),
-            "randlov model-free": model_free_variant("randlov"), "paper": BicycleConfig()}
+    return {"mujoco": recipe_config("diva", "mujoco"),
+            "randlov": recipe_config("diva", "randlov"),
+            "mujoco model-free": recipe_config("model-free", "mujoco"),
+            "randlov model-free": recipe_config("model-free", "randlov"),
+            "paper": recipe_config("paper", "mujoco")}
 
 
 def _features(text: str) -> tuple[str, ...] | str:
@@ -187,7 +190,7 @@ def _add_backend_options(parser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The `diva` argument parser: every command, with its defaults in ``--help``."""
-    from diva.study.bicycle import MODELS, BicycleConfig
+    from diva.study.bicycle import MODELS, RECIPES, BicycleConfig
 
     parser = _Parser(prog="diva", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"diva-rl {__version__}")
@@ -217,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="independent runs, seeds --seed .. --seed + runs - 1 (default 1)")
     bike.add_argument("--model", choices=MODELS, default="mujoco",
                       help="MuJoCo bicycle or Randløv's analytic equations (default mujoco)")
-    bike.add_argument("--recipe", choices=("diva", "model-free", "paper"), default="diva",
+    bike.add_argument("--recipe", choices=RECIPES, default="diva",
                       help="base setting: the model's DIVA variant, its model-free variant "
                            "(method diva-mf, docs/bicycle_mf_goal.md) or the paper's recipe "
                            "(default diva)")

@@ -214,6 +214,22 @@ def model_free_variant(model: str, **changes) -> BicycleConfig:
     return default_variant(model, **{**MODEL_FREE_VARIANT[model], **changes})
 
 
+RECIPES = ("diva", "model-free", "paper")
+
+
+def recipe_config(recipe: str, model: str) -> BicycleConfig:
+    """The base setting of `recipe` on `model`: this project's variant
+    (`default_variant`), its model-free variant (`model_free_variant`), or the paper's
+    recipe (`BicycleConfig`)."""
+    if recipe not in RECIPES:
+        raise InvalidInputError(f"recipe must be one of {RECIPES}, got {recipe!r}")
+    if recipe == "paper":
+        if model not in MODELS:
+            raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
+        return BicycleConfig(model=model)
+    return (default_variant if recipe == "diva" else model_free_variant)(model)
+
+
 def start_sampler(config: BicycleConfig):
     """``rng -> state``: the MSS start box, angles ±`start_angle`, rates ±`start_rate`."""
     a, r = config.start_angle, config.start_rate

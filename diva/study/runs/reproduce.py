@@ -79,12 +79,10 @@ class BicycleJob:
 
     def bicycle_config(self):
         """The `BicycleConfig` of the row."""
-        from diva.study.bicycle import BicycleConfig, default_variant, model_free_variant
+        from diva.study.bicycle import recipe_config
 
-        base = {"paper": lambda: BicycleConfig(model=self.model),
-                "diva": lambda: default_variant(self.model),
-                "model-free": lambda: model_free_variant(self.model)}[self.recipe]()
-        return dataclasses.replace(base, method=self.method, steps=self.steps)
+        return dataclasses.replace(recipe_config(self.recipe, self.model),
+                                   method=self.method, steps=self.steps)
 
     def config(self) -> dict:
         """The full configuration of the run, without its seed."""
