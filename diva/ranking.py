@@ -282,7 +282,12 @@ class RankSVM(BaseEstimator):
         used, inverse = np.unique(np.concatenate([better, worse]), return_inverse=True)
         z = z[used]
         b, w = inverse[:p], inverse[p:]
-        gram = self._pair_gram(self._kernel(z, z), b, w)
+        # The kernel on distinct states only: rank iteration's pairs repeat each state
+        # (8,000 rows, ~2,000 distinct), and an entry of the kernel is the same bits
+        # whichever rows surround it (tests/test_speed.py).
+        distinct, row = np.unique(z, axis=0, return_inverse=True)
+        row = row.reshape(-1)
+        gram = self._pair_gram(self._kernel(distinct, distinct), row[b], row[w])
         labels = np.concatenate([np.ones(p), -np.ones(p)])
         svc = SVC(kernel="precomputed", C=self.C / 2.0, tol=1e-4, cache_size=500)
         svc.fit(gram, labels)

@@ -138,3 +138,24 @@ def test_in_place_kernel_and_pair_gram_equal_the_plain_formulas():
     pair = k[np.ix_(b, b)] - k[np.ix_(b, w)] - k[np.ix_(w, b)] + k[np.ix_(w, w)]
     np.testing.assert_array_equal(RankSVM._pair_gram(k, b, w),
                                   np.block([[pair, -pair], [-pair, pair]]))
+
+
+@pytest.mark.parametrize("d", [2, 4])
+def test_kernel_on_distinct_states_equals_the_kernel_on_every_row(d):
+    # The exact ranker builds its kernel on the distinct states of the constraints (rank
+    # iteration repeats each state ~4 times); the pair gram must keep its bits.
+    from diva.ranking import RankSVM
+
+    rng = np.random.default_rng(d)
+    z = rng.uniform(size=(700, d))[rng.integers(700, size=2500)]
+    ranker = RankSVM(gamma=7.0)
+    ranker.gamma_ = 7.0
+    distinct, row = np.unique(z, axis=0, return_inverse=True)
+    row = row.reshape(-1)
+    assert len(distinct) < len(z)
+    np.testing.assert_array_equal(ranker._kernel(distinct, distinct)[np.ix_(row, row)],
+                                  ranker._kernel(z, z))
+    b, w = rng.integers(len(z), size=(2, 900))
+    np.testing.assert_array_equal(
+        RankSVM._pair_gram(ranker._kernel(distinct, distinct), row[b], row[w]),
+        RankSVM._pair_gram(ranker._kernel(z, z), b, w))
