@@ -33,12 +33,13 @@ import numpy as np
 from diva import tasks
 from diva.baselines import discrete_steering
 from diva.evaluation import evaluate
-from diva.lookahead import LookAhead
+from diva.lookahead import GreedyPolicy, LookAhead
 from diva.simulator import MuJoCoSimulator
 from diva.study.bicycle import (
     BicycleConfig,
     default_variant,
     learn,
+    make_env,
     model_free_variant,
     recipe_config,
     run_many,
@@ -537,16 +538,81 @@ def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
     choice the Randløv gains describe."""
     rows = []
     for model in ("randlov", "mujoco"):
-        for ranker, labels in (("fast", "observed"), ("quadratic", "observed"),
-                               ("quadratic", "exact")):
-            name = {"fast": "Gaussian (Nyström, fast ranker)",
-                    "quadratic": "quadratic (the recipe)"}[ranker]
-            rows.append((f"{model}, {name}, {labels} labels", model_free_variant(
-                model, steps=steps, q_ranker=ranker, q_labels=labels), "model-free"))
+        # On MuJoCo first without the rider's state (as Randløv's rows), then with it.
+        for rider in (False, True) if model == "mujoco" else (False,):
+            for ranker, labels in (("fast", "observed"), ("quadratic", "observed"),
+                                   ("quadratic", "exact")):
+                if rider and ranker == "fast":
+                    continue
+                name = {"fast": "Gaussian (Nyström, fast ranker)",
+                        "quadratic": "quadratic"}[ranker]
+                if (model == "randlov" and ranker == "quadratic") or rider:
+                    name += " (the recipe)" if labels == "observed" else ""
+                seen = {"randlov": "", "mujoco": ", balance state + rider" if rider
+                        else ", balance state only"}[model]
+                change = {"q_rider": rider} if model == "mujoco" else {}
+                rows.append((f"{model}{seen}, {name}, {labels} labels", model_free_variant(
+                    model, steps=steps, q_ranker=ranker, q_labels=labels, **change),
+                    "model-free"))
         if model == "randlov":
             rows.append(("randlov, the look-ahead the gains describe (depth 1, hold 3), "
                          "simulator at decision time",
                          default_variant(model, steps=steps, depth=1, hold=3), "diva"))
+    return rows
+
+
+def choice_diagnosis(seed: int = 9400, steps: int = 1000) -> list[tuple[str, float]]:
+    """What the MuJoCo default look-ahead's choice reads: over the states of its own
+    episode from upright (run `seed`'s utility), the fraction of decisions left unchanged
+    when one part of the physics state is reset (the rest kept)."""
+    config = default_variant("mujoco", steps=steps)
+    learned = learn(config, seed)
+    env = make_env(config, seed)
+    physics = env.physics
+    policy = GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
+    states, chosen = [], []
+
+    def decide(time_step=None):
+        states.append((physics.data.qpos.copy(), physics.data.qvel.copy()))
+        chosen.append(policy(time_step))
+        return chosen[-1]
+
+    evaluate(env, decide, episodes=1, seed=seed)
+    probe = make_env(config, seed)
+    probe.reset()
+    look = LookAhead(MuJoCoSimulator.from_env(probe), learned.utility, depth=config.depth,
+                     hold=config.hold)
+    p = probe.physics
+    lean_q, lean_v = p._index("lean", "qpos"), p._index("lean", "dof")
+
+    def balance_only(data):  # what `set_state` makes of the balance state: the rest reset
+        probe.task.set_state(p, probe.task.state_vector(p))
+
+    def rider(data):
+        data.qpos[lean_q] = data.qvel[lean_v] = 0.0
+
+    def rider_rate(data):
+        data.qvel[lean_v] = 0.0
+
+    def yaw_rate(data):
+        data.qvel[5] = 0.0
+
+    rows = []
+    for label, reset in (("the balance state alone (`set_state`: the rest as at a start)",
+                          balance_only),
+                         ("the rider's displacement and rate set to 0", rider),
+                         ("the rider's rate set to 0", rider_rate),
+                         ("the frame's yaw rate set to 0", yaw_rate),
+                         ("nothing reset (the check: the same choice)", None)):
+        same = 0
+        for (qpos, qvel), action in zip(states, chosen, strict=True):
+            p.data.qpos[:], p.data.qvel[:] = qpos, qvel
+            p.forward()
+            if reset is not None:
+                reset(p.data)
+                p.forward()
+            same += int(look.best_action() == action)
+        rows.append((label, same / len(states)))
     return rows
 
 
@@ -567,7 +633,11 @@ def part_mf_goal(args, out):
         f"the Qutility mirrored; the Gaussian class (one utility per action) against the "
         f"quadratic one (`--q-ranker quadratic`: Q(s, a) = c_a + l_a·s + sᵀMs, the form a "
         f"quadratic utility's gain takes under linear dynamics); observed labels against "
-        f"noise-free (exact) ones. {runs} runs of up to {steps:,} steps per row on fresh "
+        f"noise-free (exact) ones. On the MuJoCo bicycle the Qutility sees the balance "
+        f"state alone (as on Randløv's equations), or with the rider's sideways "
+        f"displacement d and its rate after it (`--q-rider`, in the recipe; each box state "
+        f"then also draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the second table says "
+        f"why). {runs} runs of up to {steps:,} steps per row on fresh "
         f"seeds (from {seed}); the runs that fell are listed as (seed, steps)."
         + (" Each row was read from the `--json` output of a `diva bicycle` command with "
            "exactly the row's configuration (checked field by field); wall s is that "
@@ -594,6 +664,15 @@ def part_mf_goal(args, out):
         fell = ", ".join(f"({e['seed']}, {e['steps']})" for e in episodes if not e["success"])
         out(f"| {label} | {s['balanced']}/{runs} | {s['median_steps']:g} | {fell or 'none'} "
             f"| {s['wall_s']:.0f} | `{text}` |\n")
+    diagnosis_seed, diagnosis_steps = 9400, 1000
+    out(f"\n## What the MuJoCo look-ahead's choice reads\n\n"
+        f"The MuJoCo default look-ahead (depth 1, each action held 5 control steps) in its "
+        f"own episode from upright (run {diagnosis_seed}'s utility, {diagnosis_steps:,} "
+        f"steps); at each of its states, one part of the physics state is reset (the rest "
+        f"kept) and the look-ahead decides again. The fraction of its decisions left "
+        f"unchanged:\n\n| reset | same choice |\n|---|---|\n")
+    for label, same in choice_diagnosis(diagnosis_seed, diagnosis_steps):
+        out(f"| {label} | {same:.3f} |\n")
 
 
 def main():

@@ -479,9 +479,10 @@ class Qutility(BaseEstimator):
 
 
 class QPolicy:
-    """``argmax_a Q_U(s, a)`` on a dm_control environment's state vector: no simulator."""
+    """``argmax_a Q_U(s, a)`` on a dm_control environment's state vector (or on what
+    ``observe(env)`` returns, the states the Qutility was fitted on): no simulator."""
 
-    def __init__(self, env, qutility: Qutility):
+    def __init__(self, env, qutility: Qutility, observe=None):
         env = as_environment(env)
         names, _ = action_table(env)
         if len(names) != qutility.n_actions:
@@ -489,10 +490,11 @@ class QPolicy:
                                     f"{len(names)}")
         self.env = env
         self.qutility = qutility
+        self.observe = state_vector if observe is None else observe
 
     def __call__(self, time_step=None) -> int:
         del time_step
-        return int(self.qutility.best_actions(state_vector(self.env)[None, :])[0])
+        return int(self.qutility.best_actions(self.observe(self.env)[None, :])[0])
 
 
 def model_based_agreement(env, qutility: Qutility, utility, states) -> float:

@@ -68,6 +68,13 @@ _DISPLACEMENT = 0.02  # m, Randløv's d
 _NOISE = 0.02  # m, Randløv's noise on d
 _RANDOM_START = (0.02, 0.1)  # rad, rad/s: bounds of random_start angles and rates
 MSS_START = (0.05, 0.2)  # rad, rad/s: bounds of `random_state` (MSS starts)
+# The rider's own state (d, dd/dt), which the balance state leaves out: the lean actuator
+# is a position servo, so the rider moves with a velocity of its own. Bounds of the
+# rider's start where a learner draws it: d within the lean actions' +-0.02 m, its rate
+# within about the largest that random control reaches from the MSS box.
+RIDER_NAMES = ("rider", "rider_rate")
+RIDER_SYMMETRY = (-1.0, -1.0)  # the mirror image moves the rider to the other side
+RIDER_START = (_DISPLACEMENT, 0.15)  # m, m/s
 # The widest start rates a study may ask for: from a 5 rad/s lean rate the bicycle passes
 # the 12° fall tilt within a few control steps, and far beyond it the physics diverges.
 MAX_START_RATE = 5.0  # rad/s
@@ -176,6 +183,16 @@ class Physics(mujoco.Physics):
     def rider_displacement(self) -> float:
         """Sideways position of the rider on the frame (m), positive to the left."""
         return float(self.data.qpos[self._index("lean", "qpos")])
+
+    def rider_rate(self) -> float:
+        """Sideways velocity of the rider on the frame (m/s), positive to the left."""
+        return float(self.data.qvel[self._index("lean", "dof")])
+
+    def set_rider(self, displacement: float, rate: float) -> None:
+        """Puts the rider at `displacement` (m) on the frame, moving at `rate` (m/s)."""
+        self.data.qpos[self._index("lean", "qpos")] = displacement
+        self.data.qvel[self._index("lean", "dof")] = rate
+        self.forward()
 
     def contact_penetration(self) -> float:
         """Deepest tyre-ground penetration now (m, >= 0)."""

@@ -259,6 +259,8 @@ CASES = (
     Case("value", (*_SWEEP, "--backend", "ray", "--address", "{http}", "--db",
                    "{tmp}/s.sqlite"), "not a Ray (gRPC) server"),
     Case("value", ("bicycle", "--behaviour", "7"), "behaviour"),
+    Case("value", ("bicycle", "--model", "randlov", "--recipe", "model-free", "--q-rider"),
+         "--q-rider is the MuJoCo bicycle's"),
     # Sizes that multiply: checked as products.
     Case("size", ("bicycle", "--stride", "1000000000000"), "control steps, more than"),
     Case("size", ("bicycle", "--depth", "7", "--hold", "100000"), "physics steps per decision"),

@@ -138,6 +138,7 @@ def test_transitions_are_seeded_and_late_variant_has_two_actions():
     (["bicycle", "--method", "diva-mf", "--q-pairs", "same-state", "--transitions", "50",
       "--pairs", "101"], "--q-pairs same-state"),
     (["bicycle", "--method", "diva-mf", "--q-pairs", "near"], "--q-pairs"),
+    (["bicycle", "--model", "randlov", "--recipe", "model-free", "--q-rider"], "--q-rider"),
     (["bicycle", "--method", "diva-mf", "--q-ranker", "cubic"], "--q-ranker"),
     (["hill-car", "--method", "sarsa"], "--method"),
 ])
@@ -317,3 +318,51 @@ def test_the_quadratic_qutility_reads_a_linear_choice_from_same_state_pairs():
         ranker.save("unused.npz")
     with pytest.raises(NotImplementedError):
         type(ranker).load("unused.npz")
+
+
+def test_the_rider_state_is_the_balance_state_with_the_riders_displacement_and_rate():
+    from diva.study.bicycle import rider_state_vector
+
+    env = tasks.load("bicycle", "balance", {"random": 0})
+    env.reset()
+    env.task.set_state(env.physics, [0.01, -0.02, 0.1, 0.05])
+    env.physics.set_rider(0.015, -0.1)
+    got = rider_state_vector(env)
+    np.testing.assert_allclose(got, [0.01, -0.02, 0.1, 0.05, 0.015, -0.1], atol=1e-12)
+    np.testing.assert_array_equal(got[:4], env.task.state_vector(env.physics))
+
+
+def test_the_mujoco_qutility_with_the_rider_sees_it_and_is_mirror_symmetric():
+    from diva.study.bicycle import (
+        bicycle_task,
+        fit_qutility,
+        learn,
+        model_free_variant,
+        rider_state_vector,
+    )
+    from diva.tasks.bicycle import RIDER_START
+
+    config = model_free_variant("mujoco", transitions=250, pairs=300, mss=3, steps=20)
+    assert config.q_rider
+    learned = learn(config, 0)
+    task = bicycle_task(config, 0, np.random.default_rng(1), learned.env, learned.world)
+    before = learned.env.physics.get_state().copy()
+    transitions = task.transitions(config.model_free)
+    np.testing.assert_array_equal(learned.env.physics.get_state(), before)
+    assert transitions.states.shape == (250, 6) == transitions.next_states.shape
+    starts = transitions.states[::5, 4:]  # the rider's start, drawn in its box
+    assert np.all(np.abs(starts) <= RIDER_START) and len(np.unique(starts[:, 1])) == 50
+    assert np.all(transitions.states[::5] == transitions.states[4::5])  # one state, 5 actions
+    qutility = fit_qutility(config, learned.utility, np.random.default_rng(1), learned.env,
+                            learned.world)
+    states = np.random.default_rng(2).uniform(-0.02, 0.02, (7, 6))
+    q = qutility.q_values(states)
+    mirrored = qutility.q_values(states * -1.0)[:, qutility.mirror_actions_]
+    np.testing.assert_array_equal(q, mirrored)
+    policy = task.policy(learned.utility, qutility, config.planning)
+    assert policy.observe is rider_state_vector
+    # The rider's components weigh in the choice (a Qutility of the balance state alone
+    # could not tell these states apart).
+    moved = states.copy()
+    moved[:, 4:] = -states[:, 4:]
+    assert not np.array_equal(qutility.q_values(moved), q)

@@ -37,7 +37,12 @@ from diva.mss import (
     set_start,
     simulate_sequences,
 )
-from diva.qutility import branch_transitions, same_state_pairs, trajectory_transitions
+from diva.qutility import (
+    QPolicy,
+    branch_transitions,
+    same_state_pairs,
+    trajectory_transitions,
+)
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import MAX_RUNS, METHODS, check_iterations, parallel, pipeline, validate_fields
@@ -57,6 +62,9 @@ from diva.tasks.bicycle import (
     MAX_START_RATE,
     MODEL_TIMESTEP,
     MSS_START,
+    RIDER_NAMES,
+    RIDER_START,
+    RIDER_SYMMETRY,
     STATE_NAMES,
     SYMMETRY,
     action_table,
@@ -116,6 +124,9 @@ class BicycleConfig:
                          choices=METHODS)
     q_features: tuple[str, ...] | None = _field(
         None, "diva-mf: state components the Qutility sees (all: every one)")
+    q_rider: bool = _field(False, "diva-mf on the MuJoCo bicycle: the Qutility also sees "
+                                  "the rider's sideways displacement and its rate, state "
+                                  "of the MuJoCo rider that the balance state leaves out")
     timestep: float = _field(MODEL_TIMESTEP, "MuJoCo bicycle: physics timestep (s) of the "
                                              "whole run, a whole fraction of the 0.01 s "
                                              "control step (the model's own: 0.002)",
@@ -154,6 +165,10 @@ class BicycleConfig:
         check_iterations(self)
         check_real("initial_tilt (rad)", self.initial_tilt, -FALL_TILT, FALL_TILT,
                    low_open=True, high_open=True)
+        if self.model != "mujoco" and self.q_rider:
+            raise InvalidInputError("--q-rider is the MuJoCo bicycle's: on Randløv's "
+                                    "equations the rider's displacement is the action "
+                                    "itself, with no state of its own")
         if self.model != "mujoco" and self.timestep != MODEL_TIMESTEP:
             raise InvalidInputError("--timestep is the MuJoCo bicycle's; Randløv's equations "
                                     "step by their own 0.01 s Euler step")
@@ -196,11 +211,12 @@ def default_variant(model: str, **changes) -> BicycleConfig:
 # The model-free variant of each model (docs/bicycle_mf_goal.md): same-state pairs of
 # 4,000 box states x 5 actions, each held 3 control steps on Randløv's equations (its
 # depth-1 hold-3 look-ahead balances 20/20 on the same utilities) and 5 on MuJoCo (as its
-# default look-ahead holds them), ranked by a mirrored quadratic Qutility.
+# default look-ahead holds them), ranked by a mirrored quadratic Qutility; on MuJoCo it
+# also sees the rider's displacement and rate (the look-ahead's choice depends on them).
 MODEL_FREE_VARIANT = {
     model: dict(method="diva-mf", q_pairs="same-state", q_mirror=True, q_hold=hold,
-                q_ranker="quadratic", transitions=20000, pairs=20000)
-    for model, hold in (("randlov", 3), ("mujoco", 5))}
+                q_ranker="quadratic", transitions=20000, pairs=20000, **rider)
+    for model, hold, rider in (("randlov", 3, {}), ("mujoco", 5, {"q_rider": True}))}
 
 
 def model_free_variant(model: str, **changes) -> BicycleConfig:
@@ -208,7 +224,8 @@ def model_free_variant(model: str, **changes) -> BicycleConfig:
     every action tried from each of 4,000 states in the MSS start box, held 3 control
     steps on Randløv's equations and 5 on the MuJoCo bicycle, 20,000 pairs of one state's
     outcomes ranked by the gain of the model's utility, the Qutility mirrored and
-    quadratic in (state, action) (docs/bicycle_mf_goal.md)."""
+    quadratic in (state, action), on MuJoCo with the rider's displacement and rate among
+    its inputs (``q_rider``; docs/bicycle_mf_goal.md)."""
     if model not in MODELS:
         raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
     return default_variant(model, **{**MODEL_FREE_VARIANT[model], **changes})
@@ -334,11 +351,14 @@ class BicycleTask(pipeline.Task):
         c = self.config
         transitions = self.transitions(model_free)
         controls = action_table(c.actions, drive=0.0)
-        keywords = {"n_actions": len(controls),
-                    "features": (None if c.q_features is None else
-                                 feature_indices(STATE_NAMES, c.q_features).tolist())}
+        features = None
+        if c.q_features is not None:  # the rider's components (if seen) come after
+            features = feature_indices(STATE_NAMES, c.q_features).tolist()
+            features += [len(STATE_NAMES) + i for i in range(len(RIDER_NAMES) * c.q_rider)]
+        keywords = {"n_actions": len(controls), "features": features}
         if model_free.q_mirror:
-            keywords |= {"symmetry": SYMMETRY, "action_map": reflected_actions(
+            symmetry = SYMMETRY + RIDER_SYMMETRY * c.q_rider
+            keywords |= {"symmetry": symmetry, "action_map": reflected_actions(
                 np.array(list(controls.values())), CONTROL_SYMMETRY).tolist()}
         return transitions, {**keywords, "random_state": int(self.rng.integers(2**31))}
 
@@ -401,7 +421,10 @@ class MuJoCoBicycleTask(BicycleTask):
         exact = MuJoCoSimulator.from_env(env) if model_free.q_labels == "exact" else None
         reset = lambda rng: set_start(env, self.start, rng)  # noqa: E731
         terminated = lambda: env.task.fallen(env.physics)  # noqa: E731
-        with preserved(self.world) as sim:
+        if self.config.q_rider:
+            reset = _rider_start(env, reset)
+        with preserved(self.world) as world:
+            sim = _WithRider(world, env.physics) if self.config.q_rider else world
             if model_free.q_pairs == "same-state":
                 return branch_transitions(sim, reset, model_free.transitions // sim.n_actions,
                                           hold=model_free.q_hold, terminated=terminated,
@@ -409,6 +432,11 @@ class MuJoCoBicycleTask(BicycleTask):
             return trajectory_transitions(
                 sim, reset, model_free.transitions, late=model_free.q_hold == 1,
                 hold=model_free.q_hold, terminated=terminated, seed=self.rng, exact=exact)
+
+    def policy(self, utility, qutility, planning):
+        if qutility is not None and self.config.q_rider:
+            return QPolicy(self.env, qutility, observe=rider_state_vector)
+        return super().policy(utility, qutility, planning)
 
     def episodes(self, policy, record, progress):
         (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed)
@@ -426,6 +454,41 @@ class MuJoCoBicycleTask(BicycleTask):
                                                seed=self.seed)
         return str(record_bicycle(path, self.env, poses, states, actions,
                                   utility.decision_function, meta))
+
+
+def rider_state_vector(env) -> np.ndarray:
+    """The MuJoCo bicycle's balance state (θ, ω, dθ/dt, dω/dt) with the rider's
+    displacement and its rate after it (what the Qutility sees with ``q_rider``)."""
+    physics = env.physics
+    return np.concatenate([env.task.state_vector(physics),
+                           [physics.rider_displacement(), physics.rider_rate()]])
+
+
+class _WithRider:
+    """`sim` (a `MuJoCoSimulator` on the bicycle) whose state vector also holds the
+    rider's displacement and rate (`rider_state_vector`)."""
+
+    def __init__(self, sim: MuJoCoSimulator, physics):
+        self.sim, self.physics = sim, physics
+
+    def __getattr__(self, name):
+        return getattr(self.sim, name)
+
+    def state_vector(self) -> np.ndarray:
+        return np.concatenate([self.sim.state_vector(), [self.physics.rider_displacement(),
+                                                         self.physics.rider_rate()]])
+
+
+def _rider_start(env, reset):
+    """`reset`, then the rider put at ``d ~ U±RIDER_START[0]`` moving at
+    ``U±RIDER_START[1]`` (drawn from the same generator)."""
+    bound = np.array(RIDER_START)
+
+    def start(rng):
+        reset(rng)
+        env.physics.set_rider(*rng.uniform(-bound, bound))
+
+    return start
 
 
 class RandlovTask(BicycleTask):

@@ -97,6 +97,8 @@ class BicycleJob:
             del params["q_action_scale"]
         if params["q_pairs"] == "close":
             del params["q_pairs"]
+        if not params["q_rider"]:
+            del params["q_rider"]
         if params["timestep"] == MODEL_TIMESTEP:
             del params["timestep"]
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
