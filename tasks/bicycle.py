@@ -188,6 +188,10 @@ class Physics(mujoco.Physics):
         """Sideways velocity of the rider on the frame (m/s), positive to the left."""
         return float(self.data.qvel[self._index("lean", "dof")])
 
+    def rider_state(self) -> np.ndarray:
+        """(d, dd/dt): the rider's displacement (m) and its rate (m/s)."""
+        return np.array([self.rider_displacement(), self.rider_rate()])
+
     def set_rider(self, displacement: float, rate: float) -> None:
         """Puts the rider at `displacement` (m) on the frame, moving at `rate` (m/s)."""
         self.data.qpos[self._index("lean", "qpos")] = displacement

@@ -459,9 +459,7 @@ class MuJoCoBicycleTask(BicycleTask):
 def rider_state_vector(env) -> np.ndarray:
     """The MuJoCo bicycle's balance state (θ, ω, dθ/dt, dω/dt) with the rider's
     displacement and its rate after it (what the Qutility sees with ``q_rider``)."""
-    physics = env.physics
-    return np.concatenate([env.task.state_vector(physics),
-                           [physics.rider_displacement(), physics.rider_rate()]])
+    return np.concatenate([env.task.state_vector(env.physics), env.physics.rider_state()])
 
 
 class _WithRider:
@@ -475,8 +473,7 @@ class _WithRider:
         return getattr(self.sim, name)
 
     def state_vector(self) -> np.ndarray:
-        return np.concatenate([self.sim.state_vector(), [self.physics.rider_displacement(),
-                                                         self.physics.rider_rate()]])
+        return np.concatenate([self.sim.state_vector(), self.physics.rider_state()])
 
 
 def _rider_start(env, reset):
