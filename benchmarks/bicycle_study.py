@@ -538,19 +538,23 @@ def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
     choice the Randløv gains describe."""
     rows = []
     for model in ("randlov", "mujoco"):
-        # On MuJoCo first without the rider's state (as Randløv's rows), then with it.
-        for rider in (False, True) if model == "mujoco" else (False,):
+        # On MuJoCo first without the rider's state and in the MSS box (as Randløv's
+        # rows), then with the rider, then in half the box (the recipe).
+        for rider, box in ((False, 1.0), (True, 1.0), (True, 0.5)) if model == "mujoco" \
+                else ((False, 1.0),):
             for ranker, labels in (("fast", "observed"), ("quadratic", "observed"),
                                    ("quadratic", "exact")):
                 if rider and ranker == "fast":
                     continue
                 name = {"fast": "Gaussian (Nyström, fast ranker)",
                         "quadratic": "quadratic"}[ranker]
-                if (model == "randlov" and ranker == "quadratic") or rider:
-                    name += " (the recipe)" if labels == "observed" else ""
-                seen = {"randlov": "", "mujoco": ", balance state + rider" if rider
-                        else ", balance state only"}[model]
-                change = {"q_rider": rider} if model == "mujoco" else {}
+                recipe = model == "randlov" or box == 0.5
+                if recipe and ranker == "quadratic" and labels == "observed":
+                    name += " (the recipe)"
+                seen = {"randlov": "", "mujoco": (", balance state + rider" if rider else
+                                                  ", balance state only")
+                        + (", half box" if box == 0.5 else "")}[model]
+                change = {"q_rider": rider, "q_box": box} if model == "mujoco" else {}
                 rows.append((f"{model}{seen}, {name}, {labels} labels", model_free_variant(
                     model, steps=steps, q_ranker=ranker, q_labels=labels, **change),
                     "model-free"))
@@ -635,9 +639,11 @@ def part_mf_goal(args, out):
         f"quadratic utility's gain takes under linear dynamics); observed labels against "
         f"noise-free (exact) ones. On the MuJoCo bicycle the Qutility sees the balance "
         f"state alone (as on Randløv's equations), or with the rider's sideways "
-        f"displacement d and its rate after it (`--q-rider`, in the recipe; each box state "
-        f"then also draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the second table says "
-        f"why). {runs} runs of up to {steps:,} steps per row on fresh "
+        f"displacement d and its rate after it (`--q-rider`; each box state then also "
+        f"draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the second table says why), and "
+        f"its states drawn in the MSS box or in half of it (`--q-box 0.5`: θ, ω ~ U±0.025 "
+        f"rad, rates ~ U±0.1 rad/s; the recipe has both). {runs} runs of up to {steps:,} "
+        f"steps per row on fresh "
         f"seeds (from {seed}); the runs that fell are listed as (seed, steps)."
         + (" Each row was read from the `--json` output of a `diva bicycle` command with "
            "exactly the row's configuration (checked field by field); wall s is that "

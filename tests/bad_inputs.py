@@ -261,6 +261,8 @@ CASES = (
     Case("value", ("bicycle", "--behaviour", "7"), "behaviour"),
     Case("value", ("bicycle", "--model", "randlov", "--recipe", "model-free", "--q-rider"),
          "--q-rider is the MuJoCo bicycle's"),
+    Case("value", ("bicycle", "--recipe", "model-free", "--q-box", "5"),
+         "--q-box 5: the Qutility's start box"),
     # Sizes that multiply: checked as products.
     Case("size", ("bicycle", "--stride", "1000000000000"), "control steps, more than"),
     Case("size", ("bicycle", "--depth", "7", "--hold", "100000"), "physics steps per decision"),

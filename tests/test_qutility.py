@@ -139,6 +139,8 @@ def test_transitions_are_seeded_and_late_variant_has_two_actions():
       "--pairs", "101"], "--q-pairs same-state"),
     (["bicycle", "--method", "diva-mf", "--q-pairs", "near"], "--q-pairs"),
     (["bicycle", "--model", "randlov", "--recipe", "model-free", "--q-rider"], "--q-rider"),
+    (["bicycle", "--method", "diva-mf", "--q-box", "0"], "--q-box"),
+    (["bicycle", "--method", "diva-mf", "--q-box", "5"], "--q-box 5"),
     (["bicycle", "--method", "diva-mf", "--q-ranker", "cubic"], "--q-ranker"),
     (["hill-car", "--method", "sarsa"], "--method"),
 ])
@@ -352,6 +354,10 @@ def test_the_mujoco_qutility_with_the_rider_sees_it_and_is_mirror_symmetric():
     assert transitions.states.shape == (250, 6) == transitions.next_states.shape
     starts = transitions.states[::5, 4:]  # the rider's start, drawn in its box
     assert np.all(np.abs(starts) <= RIDER_START) and len(np.unique(starts[:, 1])) == 50
+    # ... and the balance state in half the MSS box (q_box 0.5).
+    half = 0.5 * np.array([config.start_angle] * 2 + [config.start_rate] * 2)
+    assert config.q_box == 0.5 and np.all(np.abs(transitions.states[::5, :4]) <= half)
+    assert np.abs(transitions.states[::5, :4]).max(axis=0).min() > 0.8 * half.min()
     assert np.all(transitions.states[::5] == transitions.states[4::5])  # one state, 5 actions
     qutility = fit_qutility(config, learned.utility, np.random.default_rng(1), learned.env,
                             learned.world)

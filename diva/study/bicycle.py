@@ -127,6 +127,10 @@ class BicycleConfig:
     q_rider: bool = _field(False, "diva-mf on the MuJoCo bicycle: the Qutility also sees "
                                   "the rider's sideways displacement and its rate, state "
                                   "of the MuJoCo rider that the balance state leaves out")
+    q_box: float = _field(1.0, "diva-mf: the transitions start in the MSS start box scaled "
+                               "by this factor (0.5: angles within ±start_angle/2, rates "
+                               "within ±start_rate/2)",
+                          check=lambda value: check_real("q_box", value, 0.0, low_open=True))
     timestep: float = _field(MODEL_TIMESTEP, "MuJoCo bicycle: physics timestep (s) of the "
                                              "whole run, a whole fraction of the 0.01 s "
                                              "control step (the model's own: 0.002)",
@@ -165,6 +169,13 @@ class BicycleConfig:
         check_iterations(self)
         check_real("initial_tilt (rad)", self.initial_tilt, -FALL_TILT, FALL_TILT,
                    low_open=True, high_open=True)
+        if self.start_angle * self.q_box >= FALL_TILT or \
+                self.start_rate * self.q_box > MAX_START_RATE:
+            raise InvalidInputError(
+                f"--q-box {self.q_box:g}: the Qutility's start box (angles ±"
+                f"{self.start_angle * self.q_box:g} rad, rates ±"
+                f"{self.start_rate * self.q_box:g} rad/s) must lie inside the start region "
+                f"(angles < {FALL_TILT:.4g} rad, rates <= {MAX_START_RATE:g} rad/s)")
         if self.model != "mujoco" and self.q_rider:
             raise InvalidInputError("--q-rider is the MuJoCo bicycle's: on Randløv's "
                                     "equations the rider's displacement is the action "
@@ -212,11 +223,14 @@ def default_variant(model: str, **changes) -> BicycleConfig:
 # 4,000 box states x 5 actions, each held 3 control steps on Randløv's equations (its
 # depth-1 hold-3 look-ahead balances 20/20 on the same utilities) and 5 on MuJoCo (as its
 # default look-ahead holds them), ranked by a mirrored quadratic Qutility; on MuJoCo it
-# also sees the rider's displacement and rate (the look-ahead's choice depends on them).
+# also sees the rider's displacement and rate (the look-ahead's choice depends on them),
+# and its states are drawn in half the MSS box (the quadratic form is fitted nearer
+# upright, where the balancing runs stay).
 MODEL_FREE_VARIANT = {
     model: dict(method="diva-mf", q_pairs="same-state", q_mirror=True, q_hold=hold,
                 q_ranker="quadratic", transitions=20000, pairs=20000, **rider)
-    for model, hold, rider in (("randlov", 3, {}), ("mujoco", 5, {"q_rider": True}))}
+    for model, hold, rider in (("randlov", 3, {}),
+                               ("mujoco", 5, {"q_rider": True, "q_box": 0.5}))}
 
 
 def model_free_variant(model: str, **changes) -> BicycleConfig:
@@ -225,7 +239,8 @@ def model_free_variant(model: str, **changes) -> BicycleConfig:
     steps on Randløv's equations and 5 on the MuJoCo bicycle, 20,000 pairs of one state's
     outcomes ranked by the gain of the model's utility, the Qutility mirrored and
     quadratic in (state, action), on MuJoCo with the rider's displacement and rate among
-    its inputs (``q_rider``; docs/bicycle_mf_goal.md)."""
+    its inputs (``q_rider``) and the states drawn in half the box (``q_box``;
+    docs/bicycle_mf_goal.md)."""
     if model not in MODELS:
         raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
     return default_variant(model, **{**MODEL_FREE_VARIANT[model], **changes})
@@ -247,9 +262,10 @@ def recipe_config(recipe: str, model: str) -> BicycleConfig:
     return (default_variant if recipe == "diva" else model_free_variant)(model)
 
 
-def start_sampler(config: BicycleConfig):
-    """``rng -> state``: the MSS start box, angles ±`start_angle`, rates ±`start_rate`."""
-    a, r = config.start_angle, config.start_rate
+def start_sampler(config: BicycleConfig, scale: float = 1.0):
+    """``rng -> state``: the MSS start box, angles ±`start_angle`, rates ±`start_rate`,
+    each bound times `scale`."""
+    a, r = config.start_angle * scale, config.start_rate * scale
     low, high = np.array([-a, -a, -r, -r]), np.array([a, a, r, r])
     return lambda rng: rng.uniform(low, high)
 
@@ -333,6 +349,7 @@ class BicycleTask(pipeline.Task):
         self.features = feature_indices(STATE_NAMES, config.features)
         self.symmetry = select_symmetry(SYMMETRY, self.features)
         self.start = start_sampler(config)
+        self.q_start = start_sampler(config, config.q_box)  # the Qutility's transitions
         self.short = dataclasses.replace(config, steps=config.iteration_steps,
                                          initial_tilt=0.0)  # the iteration's runs
 
@@ -419,7 +436,7 @@ class MuJoCoBicycleTask(BicycleTask):
         env = self.env
         # Exact labels: the look-ahead's nominal simulator on the same physics.
         exact = MuJoCoSimulator.from_env(env) if model_free.q_labels == "exact" else None
-        reset = lambda rng: set_start(env, self.start, rng)  # noqa: E731
+        reset = lambda rng: set_start(env, self.q_start, rng)  # noqa: E731
         terminated = lambda: env.task.fallen(env.physics)  # noqa: E731
         if self.config.q_rider:
             reset = _rider_start(env, reset)
@@ -518,7 +535,7 @@ class RandlovTask(BicycleTask):
         bike = self._bike()
 
         def reset(rng):
-            bike.state[:] = self.start(rng)
+            bike.state[:] = self.q_start(rng)
 
         # Exact labels: the bike's own noise-free step (`act` adds the rider's noise).
         exact = bike if model_free.q_labels == "exact" else None

@@ -99,6 +99,8 @@ class BicycleJob:
             del params["q_pairs"]
         if not params["q_rider"]:
             del params["q_rider"]
+        if params["q_box"] == 1.0:
+            del params["q_box"]
         if params["timestep"] == MODEL_TIMESTEP:
             del params["timestep"]
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
