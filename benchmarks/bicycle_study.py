@@ -587,19 +587,18 @@ def choice_diagnosis(seed: int = 9400, steps: int = 1000) -> list[tuple[str, flo
     look = LookAhead(MuJoCoSimulator.from_env(probe), learned.utility, depth=config.depth,
                      hold=config.hold)
     p = probe.physics
-    lean_q, lean_v = p._index("lean", "qpos"), p._index("lean", "dof")
 
-    def balance_only(data):  # what `set_state` makes of the balance state: the rest reset
+    def balance_only():  # what `set_state` makes of the balance state: the rest reset
         probe.task.set_state(p, probe.task.state_vector(p))
 
-    def rider(data):
-        data.qpos[lean_q] = data.qvel[lean_v] = 0.0
+    def rider():
+        p.set_rider(0.0, 0.0)
 
-    def rider_rate(data):
-        data.qvel[lean_v] = 0.0
+    def rider_rate():
+        p.set_rider(p.rider_displacement(), 0.0)
 
-    def yaw_rate(data):
-        data.qvel[5] = 0.0
+    def yaw_rate():  # the free joint's angular velocity about the frame's own z axis
+        p.data.qvel[5] = 0.0
 
     rows = []
     for label, reset in (("the balance state alone (`set_state`: the rest as at a start)",
@@ -613,7 +612,7 @@ def choice_diagnosis(seed: int = 9400, steps: int = 1000) -> list[tuple[str, flo
             p.data.qpos[:], p.data.qvel[:] = qpos, qvel
             p.forward()
             if reset is not None:
-                reset(p.data)
+                reset()
                 p.forward()
             same += int(look.best_action() == action)
         rows.append((label, same / len(states)))
