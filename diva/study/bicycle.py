@@ -369,12 +369,14 @@ class BicycleTask(pipeline.Task):
         transitions = self.transitions(model_free)
         controls = action_table(c.actions, drive=0.0)
         features = None
-        if c.q_features is not None:  # the rider's components (if seen) come after
+        if c.q_features is not None:
             features = feature_indices(STATE_NAMES, c.q_features).tolist()
-            features += [len(STATE_NAMES) + i for i in range(len(RIDER_NAMES) * c.q_rider)]
+            if c.q_rider:  # the rider's components come after the balance state
+                first = len(STATE_NAMES)
+                features += list(range(first, first + len(RIDER_NAMES)))
         keywords = {"n_actions": len(controls), "features": features}
         if model_free.q_mirror:
-            symmetry = SYMMETRY + RIDER_SYMMETRY * c.q_rider
+            symmetry = SYMMETRY + (RIDER_SYMMETRY if c.q_rider else ())
             keywords |= {"symmetry": symmetry, "action_map": reflected_actions(
                 np.array(list(controls.values())), CONTROL_SYMMETRY).tolist()}
         return transitions, {**keywords, "random_state": int(self.rng.integers(2**31))}
