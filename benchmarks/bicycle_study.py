@@ -15,8 +15,9 @@ Every run learns its own utility from fresh MSS (seeded by the run's seed) and b
 for up to `--steps` control steps. Each part uses its own seed block, none of which was
 used while choosing the MuJoCo default (the trial that chose it used seeds 300-319):
 default 1000+, ablation 2000+, recovery 3000+, model-free and agreement 4000+,
-diagnosis 5000+, mf-goal 9400+ (its variants were screened on 9100+, 9200+ and 9300+). A
-table row names the `diva bicycle` command that reproduces it.
+diagnosis 5000+, mf-goal 9400+ (its variants were screened on 9100+, 9200+ and 9300+; the
+recipes checked again on 9500+). A table row names the `diva bicycle` command that
+reproduces it.
 """
 
 import argparse
@@ -534,27 +535,33 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
 
 def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
     """Part mf-goal's rows (label, config, recipe): same-state pairs (the model-free
-    recipe, `model_free_variant`) by function class and labels, and the look-ahead whose
-    choice the Randløv gains describe."""
+    recipe, `model_free_variant`) by function class, labels, the box the states are drawn
+    in and the data size, and the look-ahead whose choice the Randløv gains describe."""
     rows = []
     for model in ("randlov", "mujoco"):
-        # On MuJoCo first without the rider's state and in the MSS box (as Randløv's
-        # rows), then with the rider, then in half the box (the recipe).
-        for rider, box in ((False, 1.0), (True, 1.0), (True, 0.5)) if model == "mujoco" \
-                else ((False, 1.0),):
+        # First 20,000 transitions in the MSS box without the rider's state, then on
+        # MuJoCo with the rider; then in smaller boxes; then (MuJoCo) more transitions.
+        recipe = model_free_variant(model)
+        cases = (((False, 1.0, 20000), (False, 0.25, 20000)) if model == "randlov" else
+                 ((False, 1.0, 20000), (True, 1.0, 20000), (True, 0.5, 20000),
+                  (True, 0.25, 20000), (True, 0.5, 40000)))
+        for rider, box, n in cases:
             for ranker, labels in (("fast", "observed"), ("quadratic", "observed"),
                                    ("quadratic", "exact")):
-                if rider and ranker == "fast":
+                if (rider or box != 1.0) and ranker == "fast":
                     continue
+                if labels == "exact" and (box < recipe.q_box or n > 20000):
+                    continue  # the diagnosis at the first data size, in boxes not too small
                 name = {"fast": "Gaussian (Nyström, fast ranker)",
                         "quadratic": "quadratic"}[ranker]
-                recipe = model == "randlov" or box == 0.5
-                if recipe and ranker == "quadratic" and labels == "observed":
+                if (box, n, ranker, labels) == (recipe.q_box, recipe.transitions,
+                                                "quadratic", "observed"):
                     name += " (the recipe)"
-                seen = {"randlov": "", "mujoco": (", balance state + rider" if rider else
-                                                  ", balance state only")
-                        + (", half box" if box == 0.5 else "")}[model]
-                change = {"q_rider": rider, "q_box": box} if model == "mujoco" else {}
+                seen = ({"randlov": "", "mujoco": ", balance state + rider" if rider
+                         else ", balance state only"}[model] + BOX_NAMES[box]
+                        + (f", {n:,} transitions" if n != 20000 else ""))
+                change = {"q_box": box, "transitions": n, "pairs": n} \
+                    | ({"q_rider": rider} if model == "mujoco" else {})
                 rows.append((f"{model}{seen}, {name}, {labels} labels", model_free_variant(
                     model, steps=steps, q_ranker=ranker, q_labels=labels, **change),
                     "model-free"))
@@ -563,6 +570,23 @@ def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
                          "simulator at decision time",
                          default_variant(model, steps=steps, depth=1, hold=3), "diva"))
     return rows
+
+
+BOX_NAMES = {1.0: "", 0.5: ", half box", 0.25: ", quarter box"}
+
+
+def fresh_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
+    """Part mf-goal's check on a fresh seed block: each model's recipe and the one before
+    it (Randløv: the MSS box; MuJoCo: 20,000 transitions)."""
+    return [("randlov, quarter box (the recipe)", model_free_variant("randlov", steps=steps),
+             "model-free"),
+            ("randlov, MSS box (the recipe before)",
+             model_free_variant("randlov", steps=steps, q_box=1.0), "model-free"),
+            ("mujoco, balance state + rider, half box, 40,000 transitions (the recipe)",
+             model_free_variant("mujoco", steps=steps), "model-free"),
+            ("mujoco, balance state + rider, half box, 20,000 transitions (the recipe "
+             "before)", model_free_variant("mujoco", steps=steps, transitions=20000,
+                                           pairs=20000), "model-free")]
 
 
 def choice_diagnosis(seed: int = 9400, steps: int = 1000) -> list[tuple[str, float]]:
@@ -619,56 +643,70 @@ def choice_diagnosis(seed: int = 9400, steps: int = 1000) -> list[tuple[str, flo
     return rows
 
 
-def part_mf_goal(args, out):
-    """Part 6 of the model-free decomposition: same-state pairs at the goal's length, on
-    fresh seeds, by the Qutility's function class."""
-    runs, steps, seed = args.runs or 20, args.steps or 30000, 9400
-    rows = same_state_rows(steps)
-    files = args.from_json.split(",") if args.from_json else [None] * len(rows)
-    if len(files) != len(rows):
-        raise SystemExit(f"mf-goal: --from-json takes {len(rows)} files, one per row")
-    out(f"Same-state pairs (`--q-pairs same-state`): every action tried from each of 4,000 "
-        f"states drawn in the MSS start box (θ, ω ~ U±0.05 rad, rates ~ U±0.2 rad/s), "
-        f"held 3 control steps on Randløv's equations (as the depth-1 look-ahead of the "
-        f"fourth row; the model's default plans depth 2 without a hold) and 5 on the MuJoCo "
-        f"bicycle (as its default look-ahead holds them), 20,000 pairs of one state's "
-        f"outcomes, "
-        f"the Qutility mirrored; the Gaussian class (one utility per action) against the "
-        f"quadratic one (`--q-ranker quadratic`: Q(s, a) = c_a + l_a·s + sᵀMs, the form a "
-        f"quadratic utility's gain takes under linear dynamics); observed labels against "
-        f"noise-free (exact) ones. On the MuJoCo bicycle the Qutility sees the balance "
-        f"state alone (as on Randløv's equations), or with the rider's sideways "
-        f"displacement d and its rate after it (`--q-rider`; each box state then also "
-        f"draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the second table says why), and "
-        f"its states drawn in the MSS box or in half of it (`--q-box 0.5`: θ, ω ~ U±0.025 "
-        f"rad, rates ~ U±0.1 rad/s; the recipe has both). {runs} runs of up to {steps:,} "
-        f"steps per row on fresh "
-        f"seeds (from {seed}); the runs that fell are listed as (seed, steps)."
-        + (" Each row was read from the `--json` output of a `diva bicycle` command with "
-           "exactly the row's configuration (checked field by field); wall s is that "
-           "command's wall clock with 2 workers (the cores were shared with other jobs)."
-           if args.from_json else "") + "\n\n"
-        "| row | balanced | median steps | fell (seed, steps) | wall s | command |\n"
+def _checked_result(config: BicycleConfig, runs: int, seed: int, recipe: str, path):
+    """`run_many` of the row, or (`path`) the `--json` output of exactly its command."""
+    if path is None:
+        return run_many(config, runs, seed=seed)
+    with open(path) as handle:
+        result = json.load(handle)
+    # A field added after the file was written is at its default there.
+    got = {f.name: f.default for f in dataclasses.fields(config)} | result["config"]
+    same = all(got[f.name] == (list(v) if isinstance(v := getattr(config, f.name), tuple)
+                               else v)
+               for f in dataclasses.fields(config))
+    if not same or result["summary"]["runs"] != runs or result["episodes"][0]["seed"] != seed:
+        raise SystemExit(f"{os.path.basename(path)} is not the output of "
+                         f"`{command(config, runs, seed, recipe)}`")
+    return result
+
+
+def _result_table(rows, files, runs: int, seed: int, out) -> None:
+    out("| row | balanced | median steps | fell (seed, steps) | wall s | command |\n"
         "|---|---|---|---|---|---|\n")
     for (label, config, recipe), path in zip(rows, files, strict=True):
-        text = command(config, runs, seed, recipe)
-        if path is None:
-            result = run_many(config, runs, seed=seed)
-        else:
-            with open(path) as handle:
-                result = json.load(handle)
-            # A field added after the file was written is at its default there.
-            got = {f.name: f.default for f in dataclasses.fields(config)} | result["config"]
-            same = all(got[f.name] == (list(v) if isinstance(v := getattr(config, f.name),
-                                                             tuple) else v)
-                       for f in dataclasses.fields(config))
-            if (not same or result["summary"]["runs"] != runs
-                    or result["episodes"][0]["seed"] != seed):
-                raise SystemExit(f"{os.path.basename(path)} is not the output of `{text}`")
+        result = _checked_result(config, runs, seed, recipe, path)
         s, episodes = result["summary"], result["episodes"]
         fell = ", ".join(f"({e['seed']}, {e['steps']})" for e in episodes if not e["success"])
         out(f"| {label} | {s['balanced']}/{runs} | {s['median_steps']:g} | {fell or 'none'} "
-            f"| {s['wall_s']:.0f} | `{text}` |\n")
+            f"| {s['wall_s']:.0f} | `{command(config, runs, seed, recipe)}` |\n")
+
+
+def part_mf_goal(args, out):
+    """Part 6 of the model-free decomposition: same-state pairs at the goal's length, on
+    fresh seeds, by the Qutility's function class, labels and box; the recipes on a
+    second fresh block."""
+    runs, steps, seed, fresh_seed = args.runs or 20, args.steps or 30000, 9400, 9500
+    rows, checks = same_state_rows(steps), fresh_rows(steps)
+    files = (args.from_json.split(",") if args.from_json
+             else [None] * (len(rows) + len(checks)))
+    if len(files) != len(rows) + len(checks):
+        raise SystemExit(f"mf-goal: --from-json takes {len(rows) + len(checks)} files, one "
+                         f"per row")
+    out(f"Same-state pairs (`--q-pairs same-state`): every action tried from each of 4,000 "
+        f"states drawn in the MSS start box (θ, ω ~ U±0.05 rad, rates ~ U±0.2 rad/s) or a "
+        f"smaller one, held 3 control steps on Randløv's equations (as the depth-1 "
+        f"look-ahead of the sixth row; the model's default plans depth 2 without a hold) "
+        f"and 5 on the MuJoCo bicycle (as its default look-ahead holds them), 20,000 pairs "
+        f"of one state's outcomes, the Qutility mirrored; the Gaussian class (one utility "
+        f"per action) against the quadratic one (`--q-ranker quadratic`: Q(s, a) = c_a + "
+        f"l_a·s + sᵀMs, the form a quadratic utility's gain takes under linear dynamics); "
+        f"observed labels against noise-free (exact) ones. On the MuJoCo bicycle the "
+        f"Qutility sees the balance state alone (as on Randløv's equations), or with the "
+        f"rider's sideways displacement d and its rate after it (`--q-rider`; each box "
+        f"state then also draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the third table "
+        f"says why). The box the states are drawn in: the MSS box, half of it (`--q-box "
+        f"0.5`: θ, ω ~ U±0.025 rad, rates ~ U±0.1 rad/s; the MuJoCo recipe) or a quarter "
+        f"(`--q-box 0.25`: θ, ω ~ U±0.0125 rad, rates ~ U±0.05 rad/s; the Randløv recipe). "
+        f"{runs} runs of up to {steps:,} steps per row on seeds from {seed}, then the "
+        f"recipes on seeds from {fresh_seed}; the runs that fell are listed as (seed, "
+        f"steps)."
+        + (" Each row was read from the `--json` output of a `diva bicycle` command with "
+           "exactly the row's configuration (checked field by field); wall s is that "
+           "command's wall clock with 2 workers (the cores were shared with other jobs)."
+           if args.from_json else "") + "\n\n")
+    _result_table(rows, files[:len(rows)], runs, seed, out)
+    out(f"\n## The recipes on a second block (seeds from {fresh_seed})\n\n")
+    _result_table(checks, files[len(rows):], runs, fresh_seed, out)
     diagnosis_seed, diagnosis_steps = 9400, 1000
     out(f"\n## What the MuJoCo look-ahead's choice reads\n\n"
         f"The MuJoCo default look-ahead (depth 1, each action held 5 control steps) in its "

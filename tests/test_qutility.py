@@ -276,6 +276,20 @@ def test_same_state_qutility_on_randlov_ranks_the_given_pairs():
     np.testing.assert_array_equal(fitted[0].q_values(states), fitted[1].q_values(states))
 
 
+def test_the_randlov_recipe_draws_its_states_in_a_quarter_of_the_mss_box():
+    from diva.study.bicycle import bicycle_task, model_free_variant
+
+    config = model_free_variant("randlov", transitions=500, pairs=400, steps=3)
+    assert config.q_box == 0.25
+    transitions = bicycle_task(config, 0).transitions(config.model_free)
+    states = transitions.states[::5]
+    assert transitions.states.shape == (500, 4)
+    assert np.all(transitions.states[::5] == transitions.states[4::5])  # 5 actions each
+    quarter = 0.25 * np.array([config.start_angle] * 2 + [config.start_rate] * 2)
+    assert np.all(np.abs(states) <= quarter)
+    assert np.all(np.abs(states).max(axis=0) > 0.9 * quarter)  # the whole quarter box
+
+
 def test_branch_transitions_on_the_mujoco_bicycle_restore_each_branch():
     from diva.mss import set_start
     from diva.simulator import MuJoCoSimulator, preserved

@@ -220,26 +220,29 @@ def default_variant(model: str, **changes) -> BicycleConfig:
 
 
 # The model-free variant of each model (docs/bicycle_mf_goal.md): same-state pairs of
-# 4,000 box states x 5 actions, each held 3 control steps on Randløv's equations (its
-# depth-1 hold-3 look-ahead balances 20/20 on the same utilities) and 5 on MuJoCo (as its
-# default look-ahead holds them), ranked by a mirrored quadratic Qutility; on MuJoCo it
-# also sees the rider's displacement and rate (the look-ahead's choice depends on them),
-# and its states are drawn in half the MSS box (the quadratic form is fitted nearer
-# upright, where the balancing runs stay).
+# box states x 5 actions (4,000 states on Randløv's equations, 8,000 on MuJoCo), each held
+# 3 control steps on Randløv's equations (its depth-1 hold-3 look-ahead balances 20/20 on
+# the same utilities) and 5 on MuJoCo (as its default look-ahead holds them), as many
+# pairs as transitions, ranked by a mirrored quadratic Qutility, its states
+# drawn in a quarter of the MSS box on Randløv's equations and in half of it on MuJoCo
+# (the quadratic form is fitted nearer upright, where the balancing runs stay; a quarter
+# is worse on MuJoCo); on MuJoCo it also sees the rider's displacement and rate (the
+# look-ahead's choice depends on them).
 MODEL_FREE_VARIANT = {
     model: dict(method="diva-mf", q_pairs="same-state", q_mirror=True, q_hold=hold,
-                q_ranker="quadratic", transitions=20000, pairs=20000, **rider)
-    for model, hold, rider in (("randlov", 3, {}),
-                               ("mujoco", 5, {"q_rider": True, "q_box": 0.5}))}
+                q_ranker="quadratic", transitions=n, pairs=n, **extra)
+    for model, hold, n, extra in (("randlov", 3, 20000, {"q_box": 0.25}),
+                                  ("mujoco", 5, 40000, {"q_rider": True, "q_box": 0.5}))}
 
 
 def model_free_variant(model: str, **changes) -> BicycleConfig:
     """`default_variant(model)` with this project's model-free DIVA (method 'diva-mf'):
-    every action tried from each of 4,000 states in the MSS start box, held 3 control
-    steps on Randløv's equations and 5 on the MuJoCo bicycle, 20,000 pairs of one state's
-    outcomes ranked by the gain of the model's utility, the Qutility mirrored and
-    quadratic in (state, action), on MuJoCo with the rider's displacement and rate among
-    its inputs (``q_rider``) and the states drawn in half the box (``q_box``;
+    every action tried from each of 4,000 states near upright (8,000 on MuJoCo), held 3
+    control steps on Randløv's equations and 5 on the MuJoCo bicycle, 20,000 pairs of one
+    state's outcomes (40,000 on MuJoCo) ranked by the gain of the model's utility, the
+    Qutility mirrored and quadratic in (state, action), its states drawn in a quarter of
+    the MSS start box on Randløv's equations and in half of it on MuJoCo (``q_box``), on
+    MuJoCo with the rider's displacement and rate among its inputs (``q_rider``;
     docs/bicycle_mf_goal.md)."""
     if model not in MODELS:
         raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
