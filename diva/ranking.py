@@ -316,13 +316,16 @@ class RankSVM(BaseEstimator):
         """The mirrored problem's gram ``[[P, -P], [-P, P]]`` of the pair kernel
         ``P = k[b,b] - k[b,w] - k[w,b] + k[w,w]``, built in place (the same bits as with
         temporaries; at rank iteration's sizes each temporary cost as much as the
-        arithmetic). `k` is left as it was."""
+        arithmetic). `k` is left as it was. The entries are gathered rows first, then
+        columns (`np.take`): the same values as ``k[np.ix_(b, w)]`` at about half its cost."""
         p = len(b)
-        pair = k[np.ix_(b, b)]
-        pair -= k[np.ix_(b, w)]
-        pair -= k[np.ix_(w, b)]
-        pair += k[np.ix_(w, w)]
+        k_b, k_w = k[b], k[w]
         del k
+        pair = np.take(k_b, b, axis=1)
+        pair -= np.take(k_b, w, axis=1)
+        pair -= np.take(k_w, b, axis=1)
+        pair += np.take(k_w, w, axis=1)
+        del k_b, k_w
         gram = np.empty((2 * p, 2 * p))
         gram[:p, :p] = pair
         np.negative(pair, out=gram[:p, p:])
