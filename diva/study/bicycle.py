@@ -220,14 +220,14 @@ def default_variant(model: str, **changes) -> BicycleConfig:
 
 
 # The model-free variant of each model (docs/bicycle_mf_goal.md): same-state pairs of
-# box states x 5 actions (4,000 states on Randløv's equations, 8,000 on MuJoCo), each held
-# 3 control steps on Randløv's equations (its depth-1 hold-3 look-ahead balances 20/20 on
-# the same utilities) and 5 on MuJoCo (as its default look-ahead holds them), as many
-# pairs as transitions, ranked by a mirrored quadratic Qutility, its states
-# drawn in a quarter of the MSS box on Randløv's equations and in half of it on MuJoCo
-# (the quadratic form is fitted nearer upright, where the balancing runs stay; a quarter
-# is worse on MuJoCo); on MuJoCo it also sees the rider's displacement and rate (the
-# look-ahead's choice depends on them).
+# box states x 5 actions (4,000 states on Randløv's equations, 8,000 on MuJoCo, where
+# twice the data balances one run more), each held 3 control steps on Randløv's equations
+# (its depth-1 hold-3 look-ahead balances 20/20 on the same utilities) and 5 on MuJoCo (as
+# its default look-ahead holds them), as many pairs as transitions, ranked by a mirrored
+# quadratic Qutility; its states are drawn in a quarter of the MSS box on Randløv's
+# equations and in half of it on MuJoCo (the quadratic form is fitted nearer upright,
+# where the balancing runs stay; a quarter is worse on MuJoCo); on MuJoCo it also sees
+# the rider's displacement and rate (the look-ahead's choice depends on them).
 MODEL_FREE_VARIANT = {
     model: dict(method="diva-mf", q_pairs="same-state", q_mirror=True, q_hold=hold,
                 q_ranker="quadratic", transitions=n, pairs=n, **extra)
