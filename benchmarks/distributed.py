@@ -4,9 +4,9 @@ and the quick protocol on Ray against joblib.
     python benchmarks/distributed.py > docs/distributed.md
 
 Part 1 reads the wall time stored with each run of the full protocol in
-docs/results.sqlite (each measured with two workers on a 2-core machine, by the code and
-under the load of the session that ran it) and schedules the runs, longest first, on N
-machines of two workers each (the local backend's default on such a machine): the
+docs/results.sqlite (each measured with two workers on a 2-core machine, by the code of
+the commit that ran it, under that machine's load) and schedules the runs, longest first,
+on N machines of two workers each (the local backend's default on such a machine): the
 projected wall time of the runs, against the bound max(total / workers, longest run).
 Part 2 runs `diva reproduce --quick` from an empty store in a temporary folder, once with
 the local joblib backend and once on a local Ray instance, two workers each, and times
@@ -76,8 +76,8 @@ def main() -> None:
         f"## The full protocol on N machines\n\n"
         f"The wall time stored with each of the full protocol's {len(costs):,} runs in "
         f"`docs/results.sqlite` (`diva reproduce`), each measured with two workers on a "
-        f"2-core machine by the code of the session that ran it (earlier runs by slower "
-        f"code: `docs/PERFORMANCE.md` finds a fresh run of the same runs 1.2–1.8x faster "
+        f"2-core machine by the code of the commit that ran it (the earlier runs by slower "
+        f"code: `docs/PERFORMANCE.md` finds a fresh run of the same runs 0.95–1.77x as fast "
         f"per method), summed per part:\n\n"
         f"| sweep | method | runs | wall s summed | longest run s |\n|---|---|---|---|---|\n")
     groups = defaultdict(list)
