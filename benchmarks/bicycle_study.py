@@ -16,8 +16,8 @@ for up to `--steps` control steps. Each part uses its own seed block, none of wh
 used while choosing the MuJoCo default (the trial that chose it used seeds 300-319):
 default 1000+, ablation 2000+, recovery 3000+, model-free and agreement 4000+,
 diagnosis 5000+, mf-goal 9400+ (its variants were screened on 9100+, 9200+ and 9300+; the
-recipes checked again on 9500+). A table row names the `diva bicycle` command that
-reproduces it.
+recipes checked again on 9500+ and 9600+). A table row names the `diva bicycle` command
+that reproduces it.
 """
 
 import argparse
@@ -675,13 +675,14 @@ def part_mf_goal(args, out):
     """Part 6 of the model-free decomposition: same-state pairs at the goal's length, on
     fresh seeds, by the Qutility's function class, labels and box; the recipes on a
     second fresh block."""
-    runs, steps, seed, fresh_seed = args.runs or 20, args.steps or 30000, 9400, 9500
+    runs, steps, seed, fresh_seed, third_seed = (args.runs or 20, args.steps or 30000, 9400,
+                                                 9500, 9600)
     rows, checks = same_state_rows(steps), fresh_rows(steps)
-    files = (args.from_json.split(",") if args.from_json
-             else [None] * (len(rows) + len(checks)))
-    if len(files) != len(rows) + len(checks):
-        raise SystemExit(f"mf-goal: --from-json takes {len(rows) + len(checks)} files, one "
-                         f"per row")
+    recipes = [row for row in checks if "(the recipe)" in row[0]]
+    wanted = len(rows) + len(checks) + len(recipes)
+    files = args.from_json.split(",") if args.from_json else [None] * wanted
+    if len(files) != wanted:
+        raise SystemExit(f"mf-goal: --from-json takes {wanted} files, one per row")
     out(f"Same-state pairs (`--q-pairs same-state`): every action tried from each of 4,000 "
         f"states (8,000 in the rows of 40,000 transitions) drawn in the MSS start box (θ, "
         f"ω ~ U±0.05 rad, rates ~ U±0.2 rad/s) or a smaller one, held 3 control steps on "
@@ -694,20 +695,22 @@ def part_mf_goal(args, out):
         f"observed labels against noise-free (exact) ones. On the MuJoCo bicycle the "
         f"Qutility sees the balance state alone (as on Randløv's equations), or with the "
         f"rider's sideways displacement d and its rate after it (`--q-rider`; each box "
-        f"state then also draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the third table "
+        f"state then also draws d ~ U±0.02 m and its rate ~ U±0.15 m/s; the last table "
         f"says why). The box the states are drawn in: the MSS box, half of it (`--q-box "
         f"0.5`: θ, ω ~ U±0.025 rad, rates ~ U±0.1 rad/s; the MuJoCo recipe) or a quarter "
         f"(`--q-box 0.25`: θ, ω ~ U±0.0125 rad, rates ~ U±0.05 rad/s; the Randløv recipe). "
         f"{runs} runs of up to {steps:,} steps per row on seeds from {seed}, then the "
-        f"recipes on seeds from {fresh_seed}; the runs that fell are listed as (seed, "
-        f"steps)."
+        f"recipes on seeds from {fresh_seed} and from {third_seed}; the runs that fell are "
+        f"listed as (seed, steps)."
         + (" Each row was read from the `--json` output of a `diva bicycle` command with "
            "exactly the row's configuration (checked field by field); wall s is that "
            "command's wall clock with 2 workers (the cores were shared with other jobs)."
            if args.from_json else "") + "\n\n")
     _result_table(rows, files[:len(rows)], runs, seed, out)
     out(f"\n## The recipes on a second block (seeds from {fresh_seed})\n\n")
-    _result_table(checks, files[len(rows):], runs, fresh_seed, out)
+    _result_table(checks, files[len(rows):len(rows) + len(checks)], runs, fresh_seed, out)
+    out(f"\n## The recipes on a third block (seeds from {third_seed})\n\n")
+    _result_table(recipes, files[len(rows) + len(checks):], runs, third_seed, out)
     diagnosis_seed, diagnosis_steps = 9400, 1000
     out(f"\n## What the MuJoCo look-ahead's choice reads\n\n"
         f"The MuJoCo default look-ahead (depth 1, each action held 5 control steps) in its "
