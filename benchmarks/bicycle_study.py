@@ -575,18 +575,19 @@ def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
 BOX_NAMES = {1.0: "", 0.5: ", half box", 0.25: ", quarter box"}
 
 
-def fresh_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
-    """Part mf-goal's check on a fresh seed block: each model's recipe and the one before
-    it (Randløv: the MSS box; MuJoCo: 20,000 transitions)."""
-    return [("randlov, quarter box (the recipe)", model_free_variant("randlov", steps=steps),
-             "model-free"),
-            ("randlov, MSS box (the recipe before)",
-             model_free_variant("randlov", steps=steps, q_box=1.0), "model-free"),
-            ("mujoco, balance state + rider, half box, 40,000 transitions (the recipe)",
-             model_free_variant("mujoco", steps=steps), "model-free"),
-            ("mujoco, balance state + rider, half box, 20,000 transitions (the recipe "
-             "before)", model_free_variant("mujoco", steps=steps, transitions=20000,
-                                           pairs=20000), "model-free")]
+def fresh_rows(steps: int) -> list[tuple[tuple, tuple]]:
+    """Part mf-goal's checks on fresh seed blocks, per model: (its recipe, the recipe before
+    it), each a row (label, config, recipe) — Randløv's before the quarter box, MuJoCo's
+    before the 40,000 transitions."""
+    return [(("randlov, quarter box (the recipe)", model_free_variant("randlov", steps=steps),
+              "model-free"),
+             ("randlov, MSS box (the recipe before)",
+              model_free_variant("randlov", steps=steps, q_box=1.0), "model-free")),
+            (("mujoco, balance state + rider, half box, 40,000 transitions (the recipe)",
+              model_free_variant("mujoco", steps=steps), "model-free"),
+             ("mujoco, balance state + rider, half box, 20,000 transitions (the recipe "
+              "before)", model_free_variant("mujoco", steps=steps, transitions=20000,
+                                            pairs=20000), "model-free"))]
 
 
 def choice_diagnosis(seed: int = 9400, steps: int = 1000) -> list[tuple[str, float]]:
@@ -673,12 +674,13 @@ def _result_table(rows, files, runs: int, seed: int, out) -> None:
 
 def part_mf_goal(args, out):
     """Part 6 of the model-free decomposition: same-state pairs at the goal's length, on
-    fresh seeds, by the Qutility's function class, labels and box; the recipes on a
-    second fresh block."""
+    fresh seeds, by the Qutility's function class, labels, box and data size; the
+    recipes (and the ones before them) on a second fresh block, the recipes on a third."""
     runs, steps, seed, fresh_seed, third_seed = (args.runs or 20, args.steps or 30000, 9400,
                                                  9500, 9600)
-    rows, checks = same_state_rows(steps), fresh_rows(steps)
-    recipes = [row for row in checks if "(the recipe)" in row[0]]
+    rows, pairs = same_state_rows(steps), fresh_rows(steps)
+    checks = [row for pair in pairs for row in pair]  # the second block: both
+    recipes = [recipe for recipe, _ in pairs]  # the third block: the recipes
     wanted = len(rows) + len(checks) + len(recipes)
     files = args.from_json.split(",") if args.from_json else [None] * wanted
     if len(files) != wanted:

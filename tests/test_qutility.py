@@ -284,7 +284,7 @@ def test_the_randlov_recipe_draws_its_states_in_a_quarter_of_the_mss_box():
     transitions = bicycle_task(config, 0).transitions(config.model_free)
     states = transitions.states[::5]
     assert transitions.states.shape == (500, 4)
-    assert np.all(transitions.states[::5] == transitions.states[4::5])  # 5 actions each
+    assert np.all(states == transitions.states[4::5])  # 5 actions each
     quarter = 0.25 * np.array([config.start_angle] * 2 + [config.start_rate] * 2)
     assert np.all(np.abs(states) <= quarter)
     assert np.all(np.abs(states).max(axis=0) > 0.9 * quarter)  # the whole quarter box
