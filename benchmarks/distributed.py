@@ -77,8 +77,8 @@ def main() -> None:
         f"The wall time stored with each of the full protocol's {len(costs):,} runs in "
         f"`docs/results.sqlite` (`diva reproduce`), each measured with two workers on a "
         f"2-core machine by the code of the commit that ran it (the earlier runs by slower "
-        f"code: `docs/PERFORMANCE.md` finds a fresh run of the same runs 0.95–1.77x as fast "
-        f"per method), summed per part:\n\n"
+        f"code: `docs/PERFORMANCE.md` compares them with a fresh run of the same runs, per "
+        f"method), summed per part:\n\n"
         f"| sweep | method | runs | wall s summed | longest run s |\n|---|---|---|---|---|\n")
     groups = defaultdict(list)
     for sweep, method, wall in costs:
@@ -101,13 +101,13 @@ def main() -> None:
         bound = max(total / workers, longest)
         out(f"| {n} | {workers} | {span:.0f} | {bound:.0f} | {span / 60:.1f} |\n")
     out(f"\nOn one 2-core machine the runs alone take {makespan(walls, 2) / 60:.0f} min by "
-        f"these costs (the fresh reproduction of `docs/PERFORMANCE.md` ran the sweep and "
-        f"the bicycle table, 1,250 runs then, in 55 min). From "
+        f"these costs (the fresh reproduction of `docs/PERFORMANCE.md`, newer code, ran the "
+        f"sweep and the bicycle table in less: its part table). From "
         f"{total / longest / WORKERS_PER_MACHINE:.0f} machines on, the longest run "
         f"({longest:.0f} s, {slowest[0]} {slowest[1]}) bounds the runs' wall time; what is "
         f"left is the part no backend spreads: Fig. 1 and the oracle's solves in the "
-        f"report, which run on the machine that drives the reproduction (7 s and 310 s from "
-        f"an empty store in `docs/PERFORMANCE.md`; the pages take seconds on a filled "
+        f"report, which run on the machine that drives the reproduction (their times from "
+        f"an empty store: `docs/PERFORMANCE.md`; the pages take seconds on a filled "
         f"store).\n")
     if args.no_ray:
         return

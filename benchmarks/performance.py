@@ -134,8 +134,11 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
 
     def rows(path):
         store = ResultStore(path, readonly=True)
-        return {(sweep, r["method"], r["config_hash"], r["seed"]): r
-                for sweep in ("friction", "bicycle") for r in store.rows(sweep, keys=True)}
+        try:
+            return {(sweep, r["method"], r["config_hash"], r["seed"]): r
+                    for sweep in ("friction", "bicycle") for r in store.rows(sweep, keys=True)}
+        finally:
+            store.close()
 
     def strip(metrics):  # every metric but the timings
         return {k: v for k, v in metrics.items() if not k.endswith("_s")}
@@ -303,7 +306,10 @@ def main():
         f"| utility scoring ≤ 0.5 of the physics time per decision, hill car | "
         f"{hill_utility:.2f} | {goal(hill_utility <= 0.5)} |\n"
         f"| the same, MuJoCo bicycle | {b['utility_share_of_physics']:.2f} | "
-        f"{goal(b['utility_share_of_physics'] <= 0.5)} |\n\n")
+        f"{goal(b['utility_share_of_physics'] <= 0.5)} |\n\n"
+        "The raw physics inside the full protocol's runs, measured run class by run class, "
+        "and what it leaves of the 20-minute and the SARSA 5x goals: "
+        "`docs/physics_floor.md` (`python benchmarks/physics_floor.py`).\n\n")
     out("## Each change, before and after\n\n"
         "| change | measured on | before | after | speed-up | command |\n"
         "|---|---|---|---|---|---|\n")
