@@ -152,7 +152,7 @@ def main() -> None:
         f"Euler step). A class's cost in the protocol is the stored wall time of all its "
         f"runs (`docs/results.sqlite`, two workers) scaled by its sample's fresh ÷ stored "
         f"time; its physics is that cost times the sample's physics share. The machine's "
-        f"speed drifts between runs (±10–40 % here), so each number is one measurement.\n\n"
+        f"speed drifts between runs, so each number is one measurement.\n\n"
         f"## Each class (seed 0)\n\n"
         f"| part | class | runs | sample wall s | sample physics s | wall ÷ physics | "
         f"results as stored | stored wall s (all runs) | estimated wall s | physics s |\n"
