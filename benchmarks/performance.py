@@ -126,6 +126,11 @@ def leaf_changes(a, b, prefix: str = "") -> list[tuple[str, object, object]]:
     return [] if a == b else [(prefix.rstrip("."), a, b)]
 
 
+def run_results(metrics: dict) -> dict:
+    """A run's results: every metric but the timings (those ending in ``_s``)."""
+    return {k: v for k, v in metrics.items() if not k.endswith("_s")}
+
+
 def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
     """Per (sweep, method), the committed store's runs against `fresh`'s (a `diva
     reproduce` from an empty store on this code): runs, wall s summed before and after,
@@ -140,9 +145,6 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
         finally:
             store.close()
 
-    def strip(metrics):  # every metric but the timings
-        return {k: v for k, v in metrics.items() if not k.endswith("_s")}
-
     before, after = rows(HERE.parent / "docs" / "results.sqlite"), rows(fresh)
     table, differing = {}, []
     for key, old in before.items():
@@ -153,11 +155,11 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
         part[0] += 1
         part[1] += old["metrics"]["wall_s"]
         part[2] += new["metrics"]["wall_s"]
-        same = strip(old["metrics"]) == strip(new["metrics"])
+        same = run_results(old["metrics"]) == run_results(new["metrics"])
         part[3] += same
         if not same:
-            changes = ", ".join(f"{name} {a!r} -> {b!r}" for name, a, b in
-                                leaf_changes(strip(old["metrics"]), strip(new["metrics"])))
+            changes = ", ".join(f"{name} {a!r} -> {b!r}" for name, a, b in leaf_changes(
+                run_results(old["metrics"]), run_results(new["metrics"])))
             where = f"friction {old['friction']} " if key[0] == "friction" else ""
             differing.append(f"{key[0]} {key[1]} {where}seed {key[3]}: {changes}")
     return [(*k, *v) for k, v in sorted(table.items())], differing

@@ -26,9 +26,8 @@ from pathlib import Path
 
 import mujoco
 import mujoco.rollout
-from performance import leaf_changes  # benchmarks/ is this script's import path
+from performance import leaf_changes, run_results  # benchmarks/: the import path
 
-from diva.study.runs.jobs import config_hash
 from diva.study.runs.reproduce import BICYCLE_SWEEP, FULL, bicycle_jobs
 from diva.study.runs.store import ResultStore
 
@@ -68,8 +67,8 @@ class PhysicsClock:
 
 
 def results(metrics: dict) -> dict:
-    """Every metric but the timings, as the store holds them (JSON)."""
-    return {k: v for k, v in json.loads(json.dumps(metrics)).items() if not k.endswith("_s")}
+    """A run's results (`run_results`) as the store holds them (JSON)."""
+    return run_results(json.loads(json.dumps(metrics)))
 
 
 def sampled(clock: PhysicsClock, job) -> tuple[float, float, dict]:
@@ -87,7 +86,7 @@ def classes(store: ResultStore):
         rows = store.job_rows(jobs, sweep)
         groups = defaultdict(list)
         for job, row in zip(jobs, rows, strict=True):
-            groups[config_hash(job.config())].append((job, row))
+            groups[job.config_hash()].append((job, row))
         for members in groups.values():
             job = next(j for j, _ in members if j.seed == 0)
             if part == "sweep":
