@@ -102,3 +102,23 @@ def test_a_new_task_runs_the_whole_pipeline_with_its_parts_only():
     first = pipeline.learn(_Line(0), Ranking(gamma=1.0, n_pairs=200))
     assert np.array_equal(first.utility.decision_function(grid),
                           again.utility.decision_function(grid))
+
+
+def test_a_field_added_later_is_kept_out_of_the_key_only_while_its_generation_is_at_default():
+    from diva.study import config_field, stored_fields
+
+    @dataclasses.dataclass
+    class Config:
+        a: int = config_field(1, "old")
+        b: int = config_field(2, "added by generation 1", since=1)
+        c: int = config_field(3, "added by generation 1 too", since=1)
+        d: int = config_field(4, "added by generation 3", since=3)
+
+    assert stored_fields(Config(), born=0) == {"a": 1}
+    # One field of a generation off its default keeps the whole generation in the key.
+    assert stored_fields(Config(b=5), born=0) == {"a": 1, "b": 5, "c": 3}
+    # A job kind born at generation 1 always keys b and c; d still only when set.
+    assert stored_fields(Config(), born=1) == {"a": 1, "b": 2, "c": 3}
+    assert stored_fields(Config(d=0), born=1) == {"a": 1, "b": 2, "c": 3, "d": 0}
+    with pytest.raises(TypeError, match="no generation"):
+        config_field(0, "x", since=99)

@@ -50,8 +50,47 @@ def config_field(default, help: str, **metadata):
     """A field of a study config with its CLI help (the `diva` flags are derived from
     these; ``choices=`` lists the valid values, ``flag=`` renames the flag, ``minimum=`` and
     ``maximum=`` bound an integer, ``check=`` is a value check, applied by `validate_fields` and by
-    the CLI while parsing)."""
+    the CLI while parsing; ``since=`` is the `GENERATIONS` entry that added the field to
+    configs whose runs were already stored, see `stored_fields`)."""
+    if "since" in metadata and metadata["since"] not in GENERATIONS:
+        raise TypeError(f"since={metadata['since']!r} is no generation of GENERATIONS")
     return dataclasses.field(default=default, metadata={"help": help, **metadata})
+
+
+# The changes that added fields to study configs after runs with those configs were stored,
+# in order. A stored job kind names the generation of its first rows; a field declared
+# ``since=`` a later one is kept out of the job's key while every field of that generation
+# is at its default, so that the rows stored before it keep their keys (and a run that
+# uses the new field gets a key of its own).
+GENERATIONS = {
+    1: "rank policy iteration (iterations, iteration_runs, holdout, iteration_steps, event)",
+    2: "the ranker's choice (ranker)",
+    3: "the Qutility's labels (q_labels)",
+    4: "the weight of the action in the Qutility's kernel (q_action_scale)",
+    5: "same-state Qutility pairs (q_pairs)",
+    6: "the rider's state in the Qutility (q_rider)",
+    7: "the transitions' start box (q_box)",
+    8: "the MuJoCo bicycle's physics timestep (timestep)",
+    9: "the MuJoCo bicycle's speed (speed)",
+    10: "the rider's noise (rider_noise)",
+}
+
+
+def stored_fields(config, born: int) -> dict:
+    """`config` as the results store keys it: its fields (``dataclasses.asdict``) less
+    those of each generation after `born` (``since=``) whose fields are all at their
+    defaults."""
+    params = dataclasses.asdict(config)
+    later: dict[int, list[dataclasses.Field]] = {}
+    for field in dataclasses.fields(config):
+        since = field.metadata.get("since", 0)
+        if since > born:
+            later.setdefault(since, []).append(field)
+    for fields in later.values():
+        if all(params[f.name] == f.default for f in fields):
+            for f in fields:
+                del params[f.name]
+    return params
 
 
 def check_iterations(config) -> None:

@@ -129,22 +129,23 @@ class BicycleConfig:
         None, "diva-mf: state components the Qutility sees (all: every one)")
     q_rider: bool = _field(False, "diva-mf on the MuJoCo bicycle: the Qutility also sees "
                                   "the rider's sideways displacement and its rate, state "
-                                  "of the MuJoCo rider that the balance state leaves out")
+                                  "of the MuJoCo rider that the balance state leaves out", since=6)
     q_box: float = _field(1.0, "diva-mf: the transitions start in the MSS start box scaled "
                                "by this factor (0.5: angles within ±start_angle/2, rates "
                                "within ±start_rate/2)",
-                          check=lambda value: check_real("q_box", value, 0.0, low_open=True))
+                          check=lambda value: check_real("q_box", value, 0.0, low_open=True),
+                          since=7)
     speed: float = _field(SPEED, "MuJoCo bicycle: forward speed (m/s; Randløv's 10 km/h)",
                           check=lambda value: check_real("speed (m/s)", value, 0.0,
-                                                         MAX_SPEED, low_open=True))
+                                                         MAX_SPEED, low_open=True), since=9)
     rider_noise: float = _field(RIDER_NOISE, "the rider's sideways displacement noise (m, "
                                              "uniform within ±; Randløv's 0.02)",
                                 check=lambda value: check_real("rider_noise (m)", value,
-                                                               0.0, MAX_NOISE))
+                                                               0.0, MAX_NOISE), since=10)
     timestep: float = _field(MODEL_TIMESTEP, "MuJoCo bicycle: physics timestep (s) of the "
                                              "whole run, a whole fraction of the 0.01 s "
                                              "control step (the model's own: 0.002)",
-                             check=check_timestep)
+                             check=check_timestep, since=8)
 
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""

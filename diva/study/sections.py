@@ -41,7 +41,7 @@ class Ranking:
 
     ranker: str = config_field("exact", "exact kernel RankSVM, or the Nyström + primal "
                                         "FastRankSVM (linear in the number of constraints)",
-                               choices=RANKERS)
+                               choices=RANKERS, since=2)
     constraints: str = config_field("sampled", "which MSS pairs become ranking constraints",
                                     choices=CONSTRAINTS)
     n_pairs: int = config_field(2000, "sampled earlier-later pairs (--constraints sampled)",
@@ -110,16 +110,16 @@ class Iteration:
 
     iterations: int = config_field(0, "rank policy iteration: at most this many "
                                       "improvements of U from the greedy policy's runs (0: "
-                                      "plain DIVA)", minimum=0, maximum=MAX_ITERATIONS)
+                                      "plain DIVA)", minimum=0, maximum=MAX_ITERATIONS, since=1)
     iteration_runs: int = config_field(8, "iterations: greedy runs per iteration",
-                                       maximum=MAX_ITERATION_RUNS)
+                                       maximum=MAX_ITERATION_RUNS, since=1)
     holdout: int = config_field(4, "iterations: held-out starts that decide when to stop",
-                                maximum=MAX_ITERATION_RUNS)
+                                maximum=MAX_ITERATION_RUNS, since=1)
     iteration_steps: int = config_field(1000, "iterations: step limit of each greedy run",
-                                        maximum=MAX_ITERATION_STEPS)
+                                        maximum=MAX_ITERATION_STEPS, since=1)
     event: str = config_field("auto", "iterations: what a run's steps count to: goal "
                                       "(entering the success region), fall (leaving it), "
-                                      "auto (the task's own)", choices=("auto", *EVENTS))
+                                      "auto (the task's own)", choices=("auto", *EVENTS), since=1)
 
     def check(self) -> None:
         """Raises `InvalidInputError` if the iterations' greedy runs would simulate more
@@ -157,17 +157,18 @@ class ModelFree:
                                  choices=Q_RANKERS)
     q_action_scale: float = config_field(1.0, "diva-mf: weight of the action's one-hot in "
                                               "the Qutility's kernel (large: one utility "
-                                              "per action; small: shared between actions)")
+                                              "per action; small: shared between actions)",
+                                         since=4)
     q_labels: str = config_field("observed", "diva-mf: rank the pairs by the observed gain, "
                                              "or by the noise-free (exact) one from the "
                                              "simulator (a diagnosis: the labels without "
                                              "the task's noise)",
-                                 choices=("observed", "exact"))
+                                 choices=("observed", "exact"), since=3)
     q_pairs: str = config_field("close", "diva-mf: the ranked pairs: κ-close transitions "
                                          "(the paper), or every action tried from each of "
                                          "transitions / actions states and paired within "
                                          "one state (same-state)",
-                                choices=("close", "same-state"))
+                                choices=("close", "same-state"), since=5)
 
     def check(self) -> None:
         """Raises `InvalidInputError` for a non-positive q_gamma or q_C, or more pairs

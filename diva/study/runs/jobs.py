@@ -19,10 +19,13 @@ from collections.abc import Iterable
 
 from diva.checks import check_int
 from diva.errors import InvalidInputError
-from diva.study import MAX_JOBS, MAX_RUNS
+from diva.study import MAX_JOBS, MAX_RUNS, stored_fields
 from diva.study import METHODS as DIVA_METHODS
 
 METHODS = (*DIVA_METHODS, "diva-iter", "sarsa")
+# The generation (`diva.study.GENERATIONS`) of each hill-car method's first stored rows:
+# the friction sweep's predate every entry; diva-iter's came after the ranker's choice.
+HILL_CAR_BORN = {"diva": 0, "diva-mf": 0, "diva-iter": 2}
 ITERATIONS = 3  # diva-iter: at most this many rank policy iterations (docs/rank_iteration.md)
 
 
@@ -48,16 +51,8 @@ class Job:
         if self.method == "sarsa":
             params = dataclasses.asdict(SarsaConfig(episodes=self.sarsa_episodes))
         else:
-            params = dataclasses.asdict(hill_car_config(self))
+            params = stored_fields(hill_car_config(self), HILL_CAR_BORN[self.method])
             params.pop("seed")
-            if self.method != "diva-iter":
-                # Configurations from before rank iteration existed keep their hashes.
-                for name in ("iterations", "iteration_runs", "holdout"):
-                    params.pop(name)
-                # So do those from before the ranker could be chosen (exact, the only one
-                # then; checked: stored runs and reruns agree).
-                if params["ranker"] == "exact":
-                    params.pop("ranker")
         # The job's method last: diva-iter runs HillCarConfig's method "diva".
         return {"task": "hill_car/reach_top", **params, "method": self.method,
                 "friction": self.friction}

@@ -22,12 +22,14 @@ from pathlib import Path
 import numpy as np
 
 from diva.checks import check_output_folder
+from diva.study import stored_fields
 from diva.study.runs.backends import check_reachable
 from diva.study.runs.jobs import METHODS, config_hash, friction_jobs, parse_frictions
 from diva.study.runs.store import ResultStore, check_existing_store
 from diva.study.runs.sweep import run_sweep
 
 BICYCLE_SWEEP = "bicycle"  # the store's sweep name of the bicycle table's runs
+BICYCLE_BORN = 2  # the bicycle table's first rows: after the ranker's choice (`GENERATIONS`)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,27 +88,8 @@ class BicycleJob:
 
     def config(self) -> dict:
         """The full configuration of the run, without its seed."""
-        from diva.tasks.bicycle import MODEL_TIMESTEP, RIDER_NOISE, SPEED
-
-        params = dataclasses.asdict(self.bicycle_config())
+        params = stored_fields(self.bicycle_config(), BICYCLE_BORN)
         params["features"] = list(params["features"] or []) or None
-        # Runs from before these choices keep their keys.
-        if params["q_labels"] == "observed":
-            del params["q_labels"]
-        if params["q_action_scale"] == 1.0:
-            del params["q_action_scale"]
-        if params["q_pairs"] == "close":
-            del params["q_pairs"]
-        if not params["q_rider"]:
-            del params["q_rider"]
-        if params["q_box"] == 1.0:
-            del params["q_box"]
-        if params["timestep"] == MODEL_TIMESTEP:
-            del params["timestep"]
-        if params["speed"] == SPEED:
-            del params["speed"]
-        if params["rider_noise"] == RIDER_NOISE:
-            del params["rider_noise"]
         return {"task": "bicycle/balance", "recipe": self.recipe, **params}
 
     def config_hash(self) -> str:
