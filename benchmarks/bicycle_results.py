@@ -8,14 +8,16 @@ Runs go over all cores; wall times are for this machine (printed in the header).
 """
 
 import argparse
+import dataclasses
 import os
 import platform
 import sys
 
-from diva.study.bicycle import BicycleConfig, default_variant, run_many
+from diva.study.bicycle import BicycleConfig, command_line, default_variant, run_many
 
 
-def row(config: BicycleConfig, runs: int, command: str) -> str:
+def row(config: BicycleConfig, runs: int, recipe: str = "diva") -> str:
+    command = command_line(config, recipe, runs)
     result = run_many(config, runs, seed=0)
     s = result["summary"]
     print(f"{command}: {s['balanced']}/{runs} ({s['wall_s']:.0f} s)", file=sys.stderr)
@@ -43,13 +45,11 @@ def main():
         "(earlier, later) in which |tilt| grew.\n\n")
     out(f"## The paper's recipe and the default variant ({args.runs} runs each)\n\n" + header)
     for model in models:
-        out(row(BicycleConfig(model=model), args.runs,
-                f"diva bicycle --model {model} --recipe paper --runs {args.runs}"))
+        out(row(BicycleConfig(model=model), args.runs, recipe="paper"))
         # Randløv's default variant on both models (the MuJoCo default, which adds more
         # priors, has its own page: docs/bicycle_default.md).
-        flags = "" if model == "randlov" else " --recipe paper --stride 10 --mirror"
-        out(row(default_variant("randlov", model=model), args.runs,
-                f"diva bicycle --model {model}{flags} --runs {args.runs}"))
+        out(row(dataclasses.replace(default_variant("randlov"), model=model), args.runs,
+                recipe="diva" if model == "randlov" else "paper"))
 
     if "randlov" not in models:
         return
@@ -57,16 +57,13 @@ def main():
         "each; states every 10th step unless said)\n\n" + header)
     for mss in (1, 5, 20):
         for length in (3, 5):
-            out(row(default_variant(model="randlov", mss=mss, length=length), args.data_runs,
-                    f"diva bicycle --model randlov --mss {mss} --length {length} "
-                    f"--runs {args.data_runs}"))
+            out(row(default_variant("randlov", mss=mss, length=length),
+                    args.data_runs))
     out(f"\n## Spacing and mirror, one at a time (Randløv's model, {args.data_runs} runs "
         "each)\n\n" + header)
     for stride in (1, 5, 20):
-        out(row(default_variant(model="randlov", stride=stride), args.data_runs,
-                f"diva bicycle --model randlov --stride {stride} --runs {args.data_runs}"))
-    out(row(default_variant(model="randlov", mirror=False), args.data_runs,
-            f"diva bicycle --model randlov --no-mirror --runs {args.data_runs}"))
+        out(row(default_variant("randlov", stride=stride), args.data_runs))
+    out(row(default_variant("randlov", mirror=False), args.data_runs))
 
 
 if __name__ == "__main__":

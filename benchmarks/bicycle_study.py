@@ -36,14 +36,13 @@ from diva.baselines import discrete_steering
 from diva.evaluation import evaluate
 from diva.lookahead import GreedyPolicy, LookAhead
 from diva.simulator import MuJoCoSimulator
-from diva.study import config_flags
 from diva.study.bicycle import (
     BicycleConfig,
+    command_line,
     default_variant,
     learn,
     make_env,
     model_free_variant,
-    recipe_config,
     run_many,
 )
 from diva.tasks.randlov import RandlovBicycle
@@ -52,16 +51,8 @@ HEADER = ("| command | balanced | median steps | label truthfulness | MSS states
           "run) | wall s |\n|---|---|---|---|---|---|\n")
 
 
-def flags(config: BicycleConfig, base: BicycleConfig) -> str:
-    """The `diva bicycle` flags that turn `base` into `config`."""
-    return " ".join(config_flags(config, base, skip=("model",)))
-
-
 def command(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva") -> str:
-    extra = flags(config, recipe_config(recipe, config.model))
-    return (f"diva bicycle --model {config.model}" + (f" --recipe {recipe}"
-                                                      if recipe != "diva" else "")
-            + (f" {extra}" if extra else "") + f" --runs {runs} --seed {seed}")
+    return command_line(config, recipe, runs, seed)
 
 
 def row(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva",

@@ -39,11 +39,6 @@ HEADER = ("| command | return (mean ± sd) | reached | held at end | median firs
           "goal | wall s |\n|---|---|---|---|---|---|\n")
 
 
-def command(config: SuiteConfig) -> str:
-    """The `diva suite` command line of `config` (`diva.study.suite.command_line`)."""
-    return command_line(config)
-
-
 def _run(config: SuiteConfig) -> tuple[SuiteConfig, dict, float]:
     start = time.perf_counter()
     result, _ = suite_run(config)
@@ -56,7 +51,8 @@ def _rows(configs: list[SuiteConfig]) -> str:
     for config, result, wall in done:
         s = result["summary"]
         first = "—" if s["median_first_success"] is None else f"{s['median_first_success']:g}"
-        lines.append(f"| `{command(config)}` | {s['mean_return']:.0f} ± {s['sd_return']:.0f} | "
+        lines.append(f"| `{command_line(config)}` | "
+                     f"{s['mean_return']:.0f} ± {s['sd_return']:.0f} | "
                      f"{s['reached']}/{s['episodes']} | {s['held']}/{s['episodes']} | "
                      f"{first} | {wall:.0f} |")
     return HEADER + "\n".join(lines) + "\n"

@@ -125,6 +125,15 @@ def flag_name(field: dataclasses.Field) -> str:
     return field.metadata.get("flag", field.name.replace("_", "-"))
 
 
+def command_line(command: str, config, base, *, head=(), skip=(), tail=()) -> str:
+    """``diva COMMAND HEAD... FLAGS... TAIL...``: the one rendering of a study config as a
+    command line, its flags those of `config_flags` (the fields that turn `base` into
+    `config`, but `skip`). The study's pages name their rows by it; each preset wraps it
+    with its own base and positionals (`diva.study.bicycle.command_line`,
+    `diva.study.suite.command_line`)."""
+    return " ".join(["diva", command, *head, *config_flags(config, base, skip), *tail])
+
+
 def config_flags(config, base, skip=()) -> list[str]:
     """The command-line flags that turn study config `base` into `config` (the inverse of
     the CLI's flags derived from the fields): one per field that differs and is not in

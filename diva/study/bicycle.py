@@ -45,7 +45,15 @@ from diva.qutility import (
 )
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
-from diva.study import MAX_RUNS, METHODS, check_iterations, parallel, pipeline, validate_fields
+from diva.study import (
+    MAX_RUNS,
+    METHODS,
+    check_iterations,
+    parallel,
+    pipeline,
+    validate_fields,
+)
+from diva.study import command_line as study_command_line
 from diva.study import config_field as _field
 from diva.study.sections import (
     SAMPLING_FIELDS,
@@ -282,6 +290,18 @@ def recipe_config(recipe: str, model: str) -> BicycleConfig:
             raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
         return BicycleConfig(model=model)
     return (default_variant if recipe == "diva" else model_free_variant)(model)
+
+
+def command_line(config: BicycleConfig, recipe: str = "diva", runs: int | None = None,
+                 seed: int | None = None) -> str:
+    """The `diva bicycle` command that runs `config`: ``--model``, ``--recipe`` (its base,
+    `recipe_config`), one flag per field that differs from that base, then ``--runs`` and
+    ``--seed`` where given."""
+    head = [f"--model {config.model}"] + ([f"--recipe {recipe}"] if recipe != "diva" else [])
+    tail = ([f"--runs {runs}"] if runs is not None else []) + (
+        [f"--seed {seed}"] if seed is not None else [])
+    return study_command_line("bicycle", config, recipe_config(recipe, config.model),
+                              head=head, skip=("model",), tail=tail)
 
 
 def start_sampler(config: BicycleConfig, scale: float = 1.0):

@@ -34,7 +34,8 @@ from diva.mss import (
 )
 from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
-from diva.study import MAX_RUNS, check_iterations, config_flags, pipeline, validate_fields
+from diva.study import MAX_RUNS, check_iterations, pipeline, validate_fields
+from diva.study import command_line as study_command_line
 from diva.study import config_field as _field
 from diva.study.sections import (
     SAMPLING_FIELDS,
@@ -273,12 +274,10 @@ def command_line(config: SuiteConfig) -> str:
     base = recipe_config(config.recipe if config.method == "diva" else "goal",
                          domain=config.domain, task=config.task, env=config.env)
     skip = unused_fields(config) | {"domain", "task", "env", "recipe"}
-    parts = ["diva suite " + (f"--env {config.env}" if config.env
-                              else f"{config.domain} {config.task}")]
+    head = [f"--env {config.env}" if config.env else f"{config.domain} {config.task}"]
     if config.method == "diva" and config.recipe != "goal":
-        parts.append(f"--recipe {config.recipe}")
-    parts += config_flags(config, base, skip)
-    return " ".join(parts)
+        head.append(f"--recipe {config.recipe}")
+    return study_command_line("suite", config, base, head=head, skip=skip)
 
 
 def suite_sequences(env, config: SuiteConfig, world: MuJoCoSimulator) -> list[np.ndarray]:

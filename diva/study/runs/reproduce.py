@@ -98,11 +98,9 @@ class BicycleJob:
 
     def command(self, runs: int) -> str:
         """The `diva bicycle` command that runs the row."""
-        recipe = "" if self.recipe == "diva" else f" --recipe {self.recipe}"
-        method = (" --method diva-mf" if self.method == "diva-mf"
-                  and self.recipe != "model-free" else "")
-        steps = "" if self.steps == 30000 else f" --steps {self.steps}"
-        return f"diva bicycle --model {self.model}{recipe}{method}{steps} --runs {runs}"
+        from diva.study.bicycle import command_line
+
+        return command_line(self.bicycle_config(), self.recipe, runs)
 
     def run(self) -> dict:
         """Runs it; returns its metrics (JSON-ready)."""
