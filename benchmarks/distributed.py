@@ -25,7 +25,9 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from diva.study.runs.reproduce import BICYCLE_SWEEP, FULL, bicycle_jobs
+from diva.study.experiments import FULL
+from diva.study.experiments.bicycle import SWEEP as BICYCLE_SWEEP
+from diva.study.experiments.bicycle import bicycle_jobs
 from diva.study.runs.store import ResultStore
 
 DOCS_STORE = Path(__file__).resolve().parent.parent / "docs" / "results.sqlite"

@@ -28,7 +28,9 @@ import mujoco
 import mujoco.rollout
 from performance import leaf_changes, run_results  # benchmarks/: the import path
 
-from diva.study.runs.reproduce import BICYCLE_SWEEP, FULL, bicycle_jobs
+from diva.study.experiments import FULL
+from diva.study.experiments.bicycle import SWEEP as BICYCLE_SWEEP
+from diva.study.experiments.bicycle import bicycle_jobs
 from diva.study.runs.store import ResultStore
 
 DOCS_STORE = Path(__file__).resolve().parent.parent / "docs" / "results.sqlite"

@@ -11,8 +11,9 @@ import pytest
 from diva.iteration import Run
 from diva.study import pipeline
 from diva.study.bicycle import BicycleConfig, default_variant
+from diva.study.experiments import FULL
+from diva.study.experiments.bicycle import bicycle_jobs
 from diva.study.hill_car import HillCarConfig
-from diva.study.runs.reproduce import FULL, bicycle_jobs
 from diva.study.runs.store import ResultStore
 from diva.study.sections import Iteration, Planning, Ranking, preset, sections
 from diva.study.suite import SuiteConfig

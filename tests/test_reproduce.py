@@ -6,7 +6,9 @@ import pytest
 
 from diva import cli
 from diva.study.bicycle import model_free_variant
-from diva.study.runs.reproduce import BICYCLE_ROWS, QUICK, BicycleJob, bicycle_jobs
+from diva.study.experiments import QUICK
+from diva.study.experiments.bicycle import ROWS as BICYCLE_ROWS
+from diva.study.experiments.bicycle import BicycleJob, bicycle_jobs
 
 
 def _reproduce(capsys, out, *extra):
@@ -21,7 +23,9 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     out = tmp_path / "docs"
     first = _reproduce(capsys, out)
     assert first["protocol"] == "quick"
-    assert set(first["wall_s"]) == {"fig1", "sweep", "report", "bicycle"}
+    assert list(first["wall_s"]) == ["fig1", "sweep", "report", "bicycle", "bicycle page",
+                                     "index"]  # every experiment's parts, in order
+    assert (out / "index.md").read_text().startswith("# The documentation, page by page")
     for name in ("figures/fig1_hill_car_f0.01.png", "figures/fig2_friction.png"):
         assert (out / name).stat().st_size > 10_000  # a drawn figure, not an empty canvas
     fig2 = (out / "figures" / "fig2_friction.md").read_text()

@@ -202,20 +202,42 @@ def _check_backend(args) -> None:
 
 
 def reproduce(args) -> int:
-    """`diva reproduce`: every experiment behind the docs, then the pages."""
+    """`diva reproduce`: every experiment behind the docs (or one), then the pages;
+    ``--list``: the registry."""
     from diva.study.runs.reproduce import reproduce
 
+    if args.list:
+        return _list_experiments(args)
     _check_backend(args)
     result = reproduce(args.out, args.db, quick=args.quick, n_jobs=args.jobs,
                        backend=args.backend, address=args.address, progress=True,
-                       echo=echo)
+                       echo=echo, experiment=args.experiment)
     if args.json:
         print_json(result)
     else:
         for name, seconds in result["wall_s"].items():
-            print(f"{name:8s} {seconds:7.0f} s")
-        print(f"{'total':8s} {result['total_s']:7.0f} s; pages in {args.out} "
-              f"(summary: {result['files']['summary']})")
+            print(f"{name:12s} {seconds:7.0f} s")
+        where = (f"summary: {result['files']['summary']}" if "summary" in result["files"]
+                 else f"experiment {args.experiment}")
+        print(f"{'total':12s} {result['total_s']:7.0f} s; pages in {args.out} ({where})")
+    return 0
+
+
+def _list_experiments(args) -> int:
+    """`diva reproduce --list`: each experiment, its question, pages and stored rows
+    (of the protocol ``--quick`` picks)."""
+    from diva.study.experiments import EXPERIMENTS, FULL, QUICK
+
+    protocol = QUICK if args.quick else FULL
+    listed = [{"name": e.name, "chapter": e.chapter, "question": e.question,
+               "pages": list(e.pages), "rows": len(e.jobs(protocol))}
+              for e in EXPERIMENTS.values()]
+    if args.json:
+        print_json({"protocol": protocol.name, "experiments": listed})
+        return 0
+    for e in listed:
+        rows = f"{e['rows']:,} stored rows" if e["rows"] else "no stored rows"
+        print(f"{e['name']:10s} {', '.join(e['pages'])} ({rows})\n{'':10s} {e['question']}")
     return 0
 
 

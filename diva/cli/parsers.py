@@ -283,17 +283,26 @@ def build_parser() -> argparse.ArgumentParser:
                         help="seed of the first valley start (default 0)")
     oracle.add_argument("--json", action="store_true", help="print one JSON object")
 
+    from diva.study.experiments import EXPERIMENTS
+
     reproduce = commands.add_parser(
         "reproduce", help="every experiment behind the paper's tables and figures, and "
                           "their pages, through one resumable store",
-        description="Runs Fig. 1, the friction sweep of Fig. 2 (diva, diva-mf, diva-iter, "
-                    "sarsa; 13 frictions x 20 runs), its figure and tables with the "
-                    "oracle's optimality ratios, and the bicycle table (the paper's "
-                    "recipe, this project's variant, the paper's model-free DIVA and this "
-                    "project's model-free variant on both models, 20 "
-                    "runs of up to 30,000 steps per row), then writes the pages. Runs "
-                    "already in --db are not run again. --quick: the same parts on a few "
-                    "runs (a smoke test, minutes).")
+        description="Runs every experiment of the registry (--list names them with their "
+                    "pages), or one with --experiment: Fig. 1, the friction sweep of Fig. 2 "
+                    "(diva, diva-mf, diva-iter, sarsa; 13 frictions x 20 runs) with its "
+                    "figure and tables and the oracle's optimality ratios, the bicycle "
+                    "table (the paper's recipe, this project's variant, the paper's "
+                    "model-free DIVA and this project's model-free variant on both models, "
+                    "20 runs of up to 30,000 steps per row), and the documentation's "
+                    "index; then writes the pages. Runs already in --db are not run again. "
+                    "--quick: the same parts on a few runs (a smoke test, minutes).")
+    reproduce.add_argument("--experiment", choices=tuple(EXPERIMENTS),
+                           help="run only this experiment and write only its pages "
+                                "(default: all, and the summary page reproduce.md)")
+    reproduce.add_argument("--list", action="store_true",
+                           help="print every experiment with its question, pages and "
+                                "stored rows, and exit (nothing is run or written)")
     reproduce.add_argument("--quick", action="store_true",
                            help="2 frictions, 1 run per point, short bicycle episodes")
     reproduce.add_argument("--out", default="docs", help="output folder (default docs)")

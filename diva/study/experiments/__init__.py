@@ -1,0 +1,29 @@
+"""The study's experiments, one module per chapter, each an `Experiment`: its name, the
+question it answers, the pages it writes, its stored rows and the parts that run them and
+render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` names them).
+
+- `fig1`: the hill car's fields and decision maps (the paper's Fig. 1);
+- `friction`: the friction sweep and its tables (the paper's Fig. 2);
+- `bicycle`: the bicycle table;
+- `index`: ``docs/index.md``, every page of the documentation with its question;
+- `base`: `Experiment`, `Context` and the protocols (`FULL`, `QUICK`);
+- `pages`: the catalogue of the pages no experiment writes yet.
+"""
+
+from diva.errors import InvalidInputError
+from diva.study.experiments import bicycle, fig1, friction, index
+from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
+
+__all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", "find"]
+
+# In the order `diva reproduce` runs them.
+EXPERIMENTS: dict[str, Experiment] = {module.EXPERIMENT.name: module.EXPERIMENT
+                                      for module in (fig1, friction, bicycle, index)}
+
+
+def find(name: str) -> Experiment:
+    """The experiment called `name`; raises `InvalidInputError` naming them all."""
+    if name not in EXPERIMENTS:
+        raise InvalidInputError(f"no experiment {name!r}; experiments: "
+                                f"{', '.join(EXPERIMENTS)}")
+    return EXPERIMENTS[name]

@@ -1,0 +1,149 @@
+"""Every page of ``docs/`` that no experiment of the registry writes yet: its question in
+one line and what makes it (a benchmark script, a test script, or a person).
+
+`diva reproduce --experiment index` renders these beside the registry's own pages into
+``docs/index.md``; a test holds the catalogue to the folder (every page listed, every
+listed page there, every generated page naming its command). A page that moves into an
+experiment (`diva.study.experiments`) leaves this list.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+
+@dataclasses.dataclass(frozen=True)
+class Page:
+    """A page of ``docs/``: its file name, its question, and the command that writes it
+    (``""``: written by hand, from the pages and commands it names)."""
+
+    name: str
+    question: str
+    command: str = ""
+    chapter: str = "other"
+
+
+_B = "python benchmarks/"
+PAGES = (
+    Page("results.md", "What did every experiment measure, in brief, and what did not "
+         "reproduce?", chapter="overview"),
+    Page("usage.md", "How do I use the library, the command line, recordings and "
+         "gymnasium?", chapter="overview"),
+    # The hill car.
+    Page("hill_car.md", "What does model-based DIVA do on the hill car, and with which "
+         "ranker?", chapter="hill car"),
+    Page("hill_car_results.md", "How often does model-based DIVA reach the top, per "
+         "friction?", _B + "hill_car_results.py", "hill car"),
+    Page("hill_car_ranker.md", "Which ranker settings (γ, C, pairs) drive the hill car "
+         "best?", _B + "hill_car_ranker.py", "hill car"),
+    Page("hill_car_calibration.md", "Does the MuJoCo hill car match the mountain car's "
+         "equations?", _B + "hill_car_calibration.py", "hill car"),
+    Page("oracle.md", "How many steps does the optimal policy need, per friction?",
+         _B + "oracle.py", "hill car"),
+    Page("friction_sweep.md", "Does the paper's Fig. 2 reproduce: DIVA against SARSA(λ) "
+         "over friction?", chapter="hill car"),
+    Page("model_free.md", "Does model-free DIVA (the Qutility) match model-based DIVA on "
+         "both tasks?", _B + "model_free.py", "hill car"),
+    # Rank policy iteration.
+    Page("rank_iteration.md", "Does improving U from the greedy policy's own runs help?",
+         chapter="rank iteration"),
+    Page("rank_iteration_hill_car.md", "How close does rank iteration bring the hill car "
+         "to the oracle?", _B + "rank_iteration.py hill-car", "rank iteration"),
+    Page("rank_iteration_bicycle.md", "Does rank iteration teach the bicycle to recover "
+         "from a lean?", _B + "rank_iteration.py bicycle", "rank iteration"),
+    Page("rank_iteration_suite.md", "Does rank iteration help on dm_control suite tasks?",
+         _B + "rank_iteration.py suite", "rank iteration"),
+    # The bicycle.
+    Page("bicycle.md", "Does the paper's bicycle recipe balance, and which variants do on "
+         "each model?", chapter="bicycle"),
+    Page("bicycle_results.md", "The paper's recipe and the default variant on both "
+         "models, and the data they need", _B + "bicycle_results.py", "bicycle"),
+    Page("bicycle_default.md", "How often does the MuJoCo default balance 30,000 steps "
+         "(100 runs)?", _B + "bicycle_study.py default", "bicycle"),
+    Page("bicycle_ablation.md", "Which part of the MuJoCo default matters?",
+         _B + "bicycle_study.py ablation", "bicycle"),
+    Page("bicycle_recovery.md", "Does the default recover from an initial lean, beside a "
+         "steering controller?", _B + "bicycle_study.py recovery", "bicycle"),
+    Page("bicycle_fidelity.md", "Is the passive MuJoCo bicycle self-stable where the "
+         "Whipple bicycle is?", _B + "bicycle_study.py fidelity", "bicycle"),
+    Page("bicycle_diagnosis.md", "Why does the 4-D utility fail on MuJoCo where (ω, ω̇) "
+         "does not?", _B + "bicycle_study.py diagnosis", "bicycle"),
+    Page("bicycle_hold.md", "Does a 3-step hold balance as well as the default's 5?",
+         _B + "bicycle_study.py hold", "bicycle"),
+    Page("bicycle_timestep_balance.md", "Does the default balance at a 5 ms physics "
+         "timestep?", _B + "bicycle_study.py timestep", "bicycle"),
+    Page("bicycle_timestep.md", "How far does a larger physics timestep move the MuJoCo "
+         "bicycle?", _B + "bicycle_timestep.py", "bicycle"),
+    Page("bicycle_model.md", "How does the MuJoCo bicycle differ from Randløv's "
+         "equations?", _B + "bicycle_model.py", "bicycle"),
+    Page("bicycle_visibility.md", "Are the MSS labels true, and does the look-ahead see "
+         "their effect?", _B + "bicycle_visibility.py", "bicycle"),
+    Page("bicycle_search.md", "Which variants were tried on the way to the defaults?",
+         chapter="bicycle"),
+    # The bicycle, model-free.
+    Page("bicycle_model_free.md", "Does model-free DIVA balance the bicycle?",
+         _B + "bicycle_study.py model-free", "bicycle, model-free"),
+    Page("bicycle_agreement.md", "How often does the Qutility choose what the look-ahead "
+         "chooses (Proposition 2)?", _B + "bicycle_study.py agreement",
+         "bicycle, model-free"),
+    Page("bicycle_class.md", "Which function class should the Qutility have?",
+         _B + "bicycle_study.py class", "bicycle, model-free"),
+    Page("bicycle_data.md", "Do more pairs make the Qutility balance?",
+         _B + "bicycle_study.py data", "bicycle, model-free"),
+    Page("bicycle_labels.md", "Does the rider's noise in the labels explain the "
+         "Qutility's falls?", _B + "bicycle_study.py labels", "bicycle, model-free"),
+    Page("bicycle_signal.md", "How strong is the gain's signal against the rider's "
+         "noise?", _B + "bicycle_signal.py", "bicycle, model-free"),
+    Page("bicycle_qutility.md", "Where does the Qutility's choice differ from the "
+         "model-based one?", _B + "bicycle_qutility.py", "bicycle, model-free"),
+    Page("bicycle_same_state.md", "Do same-state pairs teach the Qutility the look-ahead's "
+         "choice?", _B + "bicycle_same_state.py", "bicycle, model-free"),
+    Page("bicycle_mf_goal.md", "Which model-free recipe balances 19-20 of 20 on each "
+         "model?", _B + "bicycle_study.py mf-goal", "bicycle, model-free"),
+    # The suite.
+    Page("suite.md", "What does DIVA do on dm_control suite tasks?", chapter="suite"),
+    Page("suite_tasks.md", "How does the suite default score on ten suite tasks, beside "
+         "its yardsticks?", _B + "suite_default.py table", "suite"),
+    Page("suite_default.md", "How was the suite default chosen (every screen)?",
+         _B + "suite_default.py selection", "suite"),
+    Page("suite_horizons.md", "How far ahead must the task's own reward plan to match "
+         "DIVA's utility?", _B + "suite_default.py horizons", "suite"),
+    Page("reward_cost.md", "What does a decision of the reward planner cost beside "
+         "DIVA's?", _B + "reward_cost.py", "suite"),
+    Page("suite_results.md", "The earlier suite recipes' results on pendulum, cartpole "
+         "and acrobot", _B + "suite_study.py results", "suite"),
+    Page("suite_recipes.md", "Which bad behaviour makes the best MSS on the suite?",
+         _B + "suite_study.py recipes", "suite"),
+    Page("suite_selection.md", "How was the earlier (pendulum) suite default chosen?",
+         _B + "suite_study.py selection", "suite"),
+    Page("suite_reversibility.md", "Is the neutral fall a Murphy sequence on the suite's "
+         "tasks?", _B + "suite_study.py reversibility", "suite"),
+    Page("suite_tasks_screens.md", "Why did cartpole balance and the point mass miss "
+         "under the earlier default?", _B + "suite_study.py screens", "suite"),
+    Page("planning.md", "Does the sampling planner beat the greedy look-ahead on the "
+         "swing-ups?", _B + "planner_study.py", "suite"),
+    Page("your_task.md", "How do I run DIVA on a task of my own?", chapter="suite"),
+    # Engineering.
+    Page("reproduce.md", "How long did the last `diva reproduce` take, per part?",
+         "diva reproduce", "engineering"),
+    Page("PERFORMANCE.md", "How long does the paper's protocol take, and where does the "
+         "time go?", _B + "performance.py", "engineering"),
+    Page("physics_floor.md", "How much of the protocol's time is raw physics?",
+         _B + "physics_floor.py", "engineering"),
+    Page("distributed.md", "How long would the protocol take on N machines or on Ray?",
+         _B + "distributed.py", "engineering"),
+    Page("ranker_scaling.md", "How do the exact and fast rankers scale with "
+         "constraints?", _B + "ranker_scaling.py", "engineering"),
+    Page("recording_cost.md", "What does a rerun recording cost?",
+         _B + "recording_cost.py", "engineering"),
+    Page("recording.md", "What does each recording show in rerun's viewer?",
+         chapter="engineering"),
+    Page("kernel_agreement.md", "Do stored runs rerun the same under every BLAS and "
+         "numpy kernel?", _B + "kernel_agreement.py", "engineering"),
+    Page("bit_identity.md", "Which results are promised bit for bit, and which only to "
+         "rounding?", chapter="engineering"),
+    Page("reliability.md", "Does every bad input get one line and exit 2 before any "
+         "work?", "python tests/bad_inputs.py", "engineering"),
+    Page("facts.md", "Which API facts and physics numbers does the code rely on?",
+         chapter="engineering"),
+)

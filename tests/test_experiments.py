@@ -1,0 +1,61 @@
+"""The experiment registry: `diva reproduce --list` and ``--experiment NAME``, the pages
+rendered from the committed store, and ``docs/index.md`` holding every page."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from diva import cli
+from diva.study.experiments import EXPERIMENTS, FULL, find, index
+from diva.study.experiments.pages import PAGES
+
+DOCS = Path(__file__).parent.parent / "docs"
+
+
+def test_the_index_lists_every_page_once_and_each_listed_page_exists():
+    listed = [page for _, page, _, _ in index.rows()]
+    assert len(listed) == len(set(listed))
+    on_disk = {str(p.relative_to(DOCS)) for p in DOCS.glob("*.md")} - {index.PAGE}
+    assert on_disk <= set(listed), sorted(on_disk - set(listed))
+    assert all((DOCS / page).is_file() for page in listed)
+    assert {chapter for chapter, *_ in index.rows()} <= set(index.CHAPTERS)
+
+
+def test_the_committed_index_is_the_rendered_one():
+    assert (DOCS / index.PAGE).read_text() == index.render()
+
+
+def test_every_generated_page_names_the_command_the_catalogue_gives():
+    for page in PAGES:
+        if page.command:
+            assert f"`{page.command}" in (DOCS / page.name).read_text(), page.name
+
+
+def test_list_names_every_experiment_with_its_pages_and_stored_rows(capsys):
+    assert cli.main(["reproduce", "--list", "--json"]) == 0
+    listed = {e["name"]: e for e in json.loads(capsys.readouterr().out)["experiments"]}
+    assert list(listed) == list(EXPERIMENTS)
+    assert listed["friction"]["rows"] == len(FULL.sweep_jobs()) == 1130
+    assert listed["bicycle"]["rows"] == 160 and listed["bicycle"]["pages"] == [
+        "reproduce_bicycle.md"]
+    with pytest.raises(Exception, match="no experiment 'fig3'"):
+        find("fig3")
+
+
+def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_else(
+        tmp_path, capsys):
+    out = tmp_path / "docs"
+    out.mkdir()
+    shutil.copy(DOCS / "results.sqlite", out / "results.sqlite")  # every row stored
+    assert cli.main(["reproduce", "--experiment", "bicycle", "--out", str(out),
+                     "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert (result["files"]["bicycle"]["ran"], result["files"]["bicycle"]["skipped"]) == (0, 160)
+    page = (out / "reproduce_bicycle.md").read_text()
+    committed = (DOCS / "reproduce_bicycle.md").read_text()
+    # The same page but for the command, which names the other --out.
+    assert page == committed.replace("`diva reproduce`", f"`diva reproduce --out {out}`")
+    assert sorted(p.name for p in out.iterdir()) == ["figures", "reproduce_bicycle.md",
+                                                      "results.sqlite"]
