@@ -20,8 +20,13 @@ import time
 import numpy as np
 
 from diva.actions import reflected_actions
-from diva.lookahead import LookAhead
-from diva.qutility import Qutility, Transitions, branch_transitions, same_state_pairs
+from diva.qutility import (
+    Qutility,
+    Transitions,
+    branch_transitions,
+    model_based_agreement,
+    same_state_pairs,
+)
 from diva.study.bicycle import (
     default_variant,
     fit_qutility,
@@ -58,12 +63,8 @@ def agreement(config, utility, qutility, seed: int) -> float:
     states = np.random.default_rng(seed).uniform([-0.02, -0.02, -0.1, -0.1],
                                                  [0.02, 0.02, 0.1, 0.1], (200, 4))
     sim = RandlovBicycle(config.actions, noise=0.0)
-    lookahead = LookAhead(sim, utility, depth=1, hold=HOLD)
-    same = 0
-    for state, action in zip(states, qutility.best_actions(states), strict=True):
-        sim.state[:] = state
-        same += int(lookahead.best_action() == action)
-    return same / len(states)
+    return model_based_agreement(None, qutility, utility, states, hold=HOLD, simulator=sim,
+                                 set_state=lambda s: sim.state.__setitem__(slice(None), s))
 
 
 def row(label, runs, steps, exact, along_falls):

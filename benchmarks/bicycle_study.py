@@ -35,6 +35,7 @@ from diva import tasks
 from diva.baselines import discrete_steering
 from diva.evaluation import evaluate
 from diva.lookahead import GreedyPolicy, LookAhead
+from diva.qutility import model_based_agreement
 from diva.simulator import MuJoCoSimulator
 from diva.study.bicycle import (
     BicycleConfig,
@@ -489,20 +490,15 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
     rng = np.random.default_rng(seed)
     states = rng.uniform([-0.02, -0.02, -0.1, -0.1], [0.02, 0.02, 0.1, 0.1], (n_states, 4))
     if config.model == "mujoco":
-        env = learned.env
-        env.reset()
-        sim = MuJoCoSimulator.from_env(env)
-        set_state = lambda s: env.task.set_state(env.physics, s)  # noqa: E731
+        learned.env.reset()
+        sim = set_state = None  # the look-ahead on the env's own physics
     else:
         sim = RandlovBicycle(config.actions, noise=0.0)
         set_state = lambda s: sim.state.__setitem__(slice(None), s)  # noqa: E731
-    lookahead = LookAhead(sim, learned.utility, depth=config.depth, hold=config.hold)
-    chosen = qutility.best_actions(states)
-    same = 0
-    for state, q_action in zip(states, chosen, strict=True):
-        set_state(state)
-        same += int(lookahead.best_action() == q_action)
-    return same / n_states, np.bincount(chosen, minlength=5)
+    same = model_based_agreement(learned.env, qutility, learned.utility, states,
+                                 depth=config.depth, hold=config.hold, simulator=sim,
+                                 set_state=set_state)
+    return same, np.bincount(qutility.best_actions(states), minlength=5)
 
 
 def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:

@@ -503,16 +503,23 @@ class QPolicy:
         return int(self.qutility.best_actions(self.observe(self.env)[None, :])[0])
 
 
-def model_based_agreement(env, qutility: Qutility, utility, states) -> float:
+def model_based_agreement(env, qutility: Qutility, utility, states, *, depth: int = 1,
+                          hold: int = 1, simulator=None, set_state=None) -> float:
     """Proposition 2, empirically: over `states`, the fraction where
-    ``argmax_a Q_U(s, a)`` equals the depth-1 ``argmax_a U(tr(s, a))``."""
+    ``argmax_a Q_U(s, a)`` equals the look-ahead's ``argmax_a U(tr(s, a))`` (`depth` and
+    `hold` as `diva.lookahead.LookAhead`'s). The look-ahead runs on `env`'s physics, each
+    state set by its task; or, given `simulator` and ``set_state(state)``, on that
+    simulator (Randløv's equations)."""
     from diva.lookahead import LookAhead
 
-    sim = MuJoCoSimulator.from_env(env)
-    lookahead = LookAhead(sim, utility, depth=1)
+    if simulator is None:
+        simulator = MuJoCoSimulator.from_env(env)
+        set_state = lambda state: env.task.set_state(env.physics, state)  # noqa: E731
+    lookahead = LookAhead(simulator, utility, depth=depth, hold=hold)
+    chosen = qutility.best_actions(np.asarray(states))
     agree = 0
-    with preserved(sim):
-        for state in states:
-            env.task.set_state(env.physics, state)
-            agree += int(lookahead.best_action() == qutility.best_actions(state[None])[0])
+    with preserved(simulator):
+        for state, action in zip(states, chosen, strict=True):
+            set_state(state)
+            agree += int(lookahead.best_action() == action)
     return agree / len(states)

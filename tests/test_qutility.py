@@ -386,3 +386,36 @@ def test_the_mujoco_qutility_with_the_rider_sees_it_and_is_mirror_symmetric():
     moved = states.copy()
     moved[:, 4:] = -states[:, 4:]
     assert not np.array_equal(qutility.q_values(moved), q)
+
+
+def test_agreement_on_a_simulator_of_its_own_sets_each_state_before_the_look_ahead():
+    from diva.lookahead import LookAhead
+    from diva.tasks.randlov import RandlovBicycle
+
+    sim = RandlovBicycle("5", noise=0.0)
+    states = np.random.default_rng(3).uniform(-0.05, 0.05, (12, 4))
+
+    def utility(batch):  # upright and still is best
+        return -np.abs(np.asarray(batch)).sum(axis=1)
+
+    def set_state(state):
+        sim.state[:] = state
+
+    lookahead = LookAhead(sim, utility, depth=1, hold=3)
+    expected = []
+    for state in states:
+        set_state(state)
+        expected.append(lookahead.best_action())
+
+    class Fixed:  # a Qutility whose choices are given
+        def __init__(self, actions):
+            self.actions = np.asarray(actions)
+
+        def best_actions(self, batch):
+            return self.actions[: len(batch)]
+
+    assert len(set(expected)) > 1  # the states differ in their best action
+    kwargs = dict(hold=3, simulator=sim, set_state=set_state)
+    assert model_based_agreement(None, Fixed(expected), utility, states, **kwargs) == 1.0
+    wrong = (np.asarray(expected) + 1) % 5
+    assert model_based_agreement(None, Fixed(wrong), utility, states, **kwargs) == 0.0
