@@ -43,7 +43,6 @@ from diva.qutility import (
     same_state_pairs,
     trajectory_transitions,
 )
-from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import (
     MAX_RUNS,
@@ -175,9 +174,8 @@ class BicycleConfig:
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)
         # The rankers' memory bounds, checked before any work (mirroring doubles).
-        utility = constraint_count([self.length] * self.mss, self.constraints, self.n_pairs)
         try:
-            check_constraint_count(utility * (2 if self.mirror else 1), self.ranker)
+            self.ranking.check_constraints([self.length] * self.mss)
         except InvalidInputError as error:
             raise InvalidInputError(f"--rank-pairs: {error}") from None
         if self.method == "diva-mf":

@@ -17,7 +17,7 @@ from diva.lockstep import evaluate_policy
 from diva.lookahead import GreedyPolicy, check_lookahead
 from diva.mss import MAX_MSS_STATES, STARTS, murphy_sequences
 from diva.qutility import sample_transitions
-from diva.ranking import RankSVM, check_constraint_count, constraint_count
+from diva.ranking import RankSVM
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, METHODS, check_iterations, pipeline, validate_fields
 from diva.study import config_field as _field
@@ -73,8 +73,7 @@ class HillCarConfig:
         self.model_free.check()
         # Sizes, before any work: the look-ahead tree and the ranking problem.
         check_lookahead(3, self.depth, 1)
-        check_constraint_count(constraint_count([self.mss_length], self.constraints,
-                                                self.n_pairs), self.ranker)
+        self.ranking.check_constraints([self.mss_length])
         if self.method == "diva-mf":
             self.model_free.check_pairs()
         check_iterations(self)

@@ -26,7 +26,7 @@ from diva.iteration import EVENTS, MAX_ITERATION_RUNS, MAX_ITERATIONS
 from diva.lookahead import MAX_HOLD, check_lookahead
 from diva.mss import MAX_MSS_STATES
 from diva.planning import PLANNERS, check_planner
-from diva.ranking import CONSTRAINTS, check_constraint_count
+from diva.ranking import CONSTRAINTS, check_constraint_count, constraint_count
 from diva.study import config_field
 
 
@@ -54,6 +54,12 @@ class Ranking:
     def check(self) -> None:
         """Raises `InvalidInputError` for a non-positive gamma or C."""
         _positive(self, "gamma", "C")
+
+    def check_constraints(self, lengths) -> None:
+        """Raises `InvalidInputError` if the constraints ranked from MSS of `lengths`
+        (twice as many mirrored) exceed the ranker's memory bound: before any work."""
+        check_constraint_count(constraint_count(lengths, self.constraints, self.n_pairs)
+                               * (2 if self.mirror else 1), self.ranker)
 
 
 @dataclasses.dataclass(frozen=True)

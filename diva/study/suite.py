@@ -32,7 +32,6 @@ from diva.mss import (
     murphy_sequences,
     neutral_action,
 )
-from diva.ranking import check_constraint_count, constraint_count
 from diva.simulator import MuJoCoSimulator
 from diva.study import MAX_RUNS, check_iterations, pipeline, validate_fields
 from diva.study import command_line as study_command_line
@@ -186,8 +185,7 @@ class SuiteConfig:
                    if self.recipe == "goal"
                    else [self.mss_length]
                    + [self.push_length] * (n_actions - 1) * bool(self.push_length))
-        check_constraint_count(constraint_count(lengths, self.constraints, self.n_pairs)
-                               * (2 if self.mirror else 1), self.ranker)
+        self.ranking.check_constraints(lengths)
 
 
 def _push_count(n_actions: int) -> int:
