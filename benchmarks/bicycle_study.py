@@ -1,9 +1,11 @@
-"""The bicycle study on both models: default, ablation, recovery, fidelity, diagnosis, model-free.
+"""The bicycle study on both models: default, ablation, recovery, diagnosis, model-free.
+
+(The passive bicycle's fidelity moved into the package: `diva reproduce --experiment
+bicycle-fidelity`, `diva.study.experiments.bicycle_fidelity`.)
 
     python benchmarks/bicycle_study.py default   > docs/bicycle_default.md
     python benchmarks/bicycle_study.py ablation  > docs/bicycle_ablation.md
     python benchmarks/bicycle_study.py recovery  > docs/bicycle_recovery.md
-    python benchmarks/bicycle_study.py fidelity  > docs/bicycle_fidelity.md
     python benchmarks/bicycle_study.py diagnosis > docs/bicycle_diagnosis.md
     python benchmarks/bicycle_study.py model-free > docs/bicycle_model_free.md
     python benchmarks/bicycle_study.py agreement > docs/bicycle_agreement.md
@@ -166,46 +168,6 @@ def controller_episode(model: str, tilt: float, steps: int, seed: int) -> int:
         if bike.fallen():
             return n + 1
     return steps
-
-
-def part_fidelity(args, out):
-    seconds = args.seconds
-    out(f"The passive MuJoCo bicycle: rider held at the centre, no noise, no steering "
-        f"torque, the drive servo holding the speed; start tilt 0.01 rad, up to {seconds:g} s. "
-        "The Whipple benchmark bicycle (Meijaard et al. 2007) is self-stable between its "
-        "weave speed ~4.3 m/s and capsize speed ~6.0 m/s; this model's geometry is the "
-        "benchmark's, its masses Randløv's, so its band can differ.\n\n"
-        "| speed m/s | outcome | time s | max abs tilt (rad) | abs tilt at the end (rad) | "
-        "tilt sign changes |\n|---|---|---|---|---|---|\n")
-    for speed in (1.0, 2.0, 2.78, 3.5, 4.0, 4.2, 4.5, 4.8, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0):
-        outcome, t, peak, last, crossings = passive_run(speed, seconds)
-        out(f"| {speed:g} | {outcome} | {t:.2f} | {peak:.3g} | {last:.3g} | {crossings} |\n")
-
-
-def passive_run(speed: float, seconds: float):
-    env = tasks.load("bicycle", "balance", {"noise": 0.0, "speed": speed,
-                                            "initial_state": [0.0, 0.01, 0.0, 0.0],
-                                            "time_limit": seconds + 0.005})
-    nothing = env.task.actions["nothing"]
-    time_step = env.reset()
-    tilts = [env.physics.tilt()]
-    while not time_step.last():
-        time_step = env.step(nothing)
-        tilts.append(env.physics.tilt())
-    tilts = np.array(tilts)
-    t = (len(tilts) - 1) * 0.01
-    crossings = int(np.sum(np.diff(np.sign(tilts)) != 0))
-    peak, last = float(np.max(np.abs(tilts))), float(abs(tilts[-1]))
-    weave = crossings >= 4
-    if env.task.fallen(env.physics):
-        outcome = "falls (weave)" if crossings >= 2 else "falls"
-    elif last < 1e-3:
-        outcome = "self-stable (damped weave)" if weave else "self-stable"
-    elif last > 0.01:
-        outcome = "growing weave" if weave else "slow capsize"
-    else:
-        outcome = "stays up, decaying"
-    return outcome, t, peak, last, crossings
 
 
 def part_diagnosis(args, out):
@@ -694,14 +656,11 @@ def part_mf_goal(args, out):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("part", choices=("default", "ablation", "recovery", "fidelity",
-                                         "diagnosis", "model-free", "labels", "class",
-                                         "data", "agreement", "hold", "mf-goal",
-                                         "timestep"))
+    parser.add_argument("part", choices=("default", "ablation", "recovery", "diagnosis",
+                                         "model-free", "labels", "class", "data",
+                                         "agreement", "hold", "mf-goal", "timestep"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
-    parser.add_argument("--seconds", type=float, default=60.0,
-                        help="fidelity: simulated seconds per speed (default 60)")
     parser.add_argument("--models", default="randlov,mujoco", help="model-free: models")
     parser.add_argument("--cross-runs", type=int, default=20,
                         help="default: runs of each model's default on the other model")

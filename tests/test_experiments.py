@@ -59,3 +59,28 @@ def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_el
     assert page == committed.replace("`diva reproduce`", f"`diva reproduce --out {out}`")
     assert sorted(p.name for p in out.iterdir()) == ["figures", "reproduce_bicycle.md",
                                                       "results.sqlite"]
+
+
+@pytest.mark.parametrize("module", ["bicycle", "bicycle_fidelity"])
+def test_the_committed_pages_are_rendered_from_the_committed_store(module):
+    import importlib
+
+    from diva.study.experiments import Context
+
+    chapter = importlib.import_module(f"diva.study.experiments.{module}")
+    context = Context(FULL, DOCS, DOCS / "results.sqlite", "diva reproduce")
+    assert chapter.render(context) == (DOCS / chapter.PAGE).read_text()
+
+
+def test_a_stored_job_experiment_runs_once_and_renders_from_its_rows(tmp_path, capsys):
+    args = ["reproduce", "--experiment", "bicycle-fidelity", "--quick", "--out",
+            str(tmp_path), "--json"]
+    assert cli.main(args) == 0
+    first = json.loads(capsys.readouterr().out)["files"]["bicycle fidelity"]
+    page = (tmp_path / "bicycle_fidelity.md").read_text()
+    assert (first["ran"], first["skipped"]) == (14, 0)
+    assert page.count("\n| ") == 15 and "up to 1 s" in page  # header + one row per speed
+    assert cli.main(args) == 0  # every row stored: nothing runs, the same page
+    second = json.loads(capsys.readouterr().out)["files"]["bicycle fidelity"]
+    assert (second["ran"], second["skipped"]) == (0, 14)
+    assert (tmp_path / "bicycle_fidelity.md").read_text() == page

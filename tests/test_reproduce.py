@@ -24,6 +24,7 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     first = _reproduce(capsys, out)
     assert first["protocol"] == "quick"
     assert list(first["wall_s"]) == ["fig1", "sweep", "report", "bicycle", "bicycle page",
+                                     "bicycle fidelity", "bicycle fidelity page",
                                      "index"]  # every experiment's parts, in order
     assert (out / "index.md").read_text().startswith("# The documentation, page by page")
     for name in ("figures/fig1_hill_car_f0.01.png", "figures/fig2_friction.png"):

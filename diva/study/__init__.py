@@ -10,7 +10,10 @@
   equations; `suite`, any dm_control suite task or user environment, scored by its own
   episode return beside the yardsticks;
 - `runs`: the run layer (jobs, the SQLite store, the local and Ray backends, the
-  resumable sweep, `report` for Fig. 2 and its tables, `reproduce` for every page);
+  resumable sweep, `report` for Fig. 2 and its tables, `reproduce` for every experiment);
+- `experiments`: the registry of experiments, one module per chapter, each its question,
+  pages, stored rows and the render of its pages from the store (`diva reproduce
+  --experiment NAME`), and the catalogue behind ``docs/index.md``;
 - `fig1`: the hill-car fields and policies (Fig. 1);
 - `oracle`: the hill car's optimum by value iteration.
 

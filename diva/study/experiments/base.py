@@ -24,6 +24,7 @@ class Protocol:
     bicycle_runs: int  # per table row
     bicycle_steps: int
     fig1_shape: tuple[int, int]  # phase grid of Fig. 1 (speeds x positions)
+    fidelity_seconds: float  # each passive bicycle run of the fidelity page
     # Other SARSA(λ) training budgets in Fig. 2's table: (episodes, frictions, runs).
     sarsa_budgets: tuple[tuple[int, tuple[float, ...], int], ...] = ()
 
@@ -38,11 +39,12 @@ class Protocol:
 
 FULL = Protocol("full", tuple(parse_frictions("0:0.03:0.0025")), runs=20, sarsa_episodes=100,
                 oracle_grid=(341, 281), bicycle_runs=20, bicycle_steps=30000,
-                fig1_shape=(60, 90),
+                fig1_shape=(60, 90), fidelity_seconds=60.0,
                 sarsa_budgets=((50, (0.0, 0.01, 0.02), 20), (500, (0.0, 0.01, 0.02), 10)))
 # Every table and figure of the full run, on a few runs: a smoke test of the whole chain.
 QUICK = Protocol("quick", (0.0, 0.02), runs=1, sarsa_episodes=10, oracle_grid=(61, 51),
                  bicycle_runs=1, bicycle_steps=200, fig1_shape=(12, 18),
+                 fidelity_seconds=1.0,
                  sarsa_budgets=((3, (0.0,), 1),))
 
 

@@ -64,8 +64,6 @@ PAGES = (
          _B + "bicycle_study.py ablation", "bicycle"),
     Page("bicycle_recovery.md", "Does the default recover from an initial lean, beside a "
          "steering controller?", _B + "bicycle_study.py recovery", "bicycle"),
-    Page("bicycle_fidelity.md", "Is the passive MuJoCo bicycle self-stable where the "
-         "Whipple bicycle is?", _B + "bicycle_study.py fidelity", "bicycle"),
     Page("bicycle_diagnosis.md", "Why does the 4-D utility fail on MuJoCo where (ω, ω̇) "
          "does not?", _B + "bicycle_study.py diagnosis", "bicycle"),
     Page("bicycle_hold.md", "Does a 3-step hold balance as well as the default's 5?",

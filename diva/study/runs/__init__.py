@@ -5,7 +5,8 @@
 - `backends`: local worker processes or Ray tasks;
 - `sweep`: `run_sweep`, the resumable driver (runs what the store lacks, one row each);
 - `report`: Fig. 2 and its tables from the store;
-- `reproduce`: every experiment behind the docs through one store, then the pages.
+- `reproduce`: every experiment of `diva.study.experiments` (or one) through one store,
+  then their pages.
 
 None of them imports the CLI (`diva.cli` is built on them).
 """

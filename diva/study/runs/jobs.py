@@ -4,8 +4,8 @@ A job is ``(method, friction, seed)``: learn (DIVA: a utility from the one MSS, 
 seeded by `seed`; model-free DIVA: plus a Qutility; SARSA: a training budget of episodes)
 and evaluate one episode from the valley start seeded by `seed`. Its configuration is
 hashed (`config_hash`) to key its row in the store. Any object with
-``method/friction/seed/config/config_hash/run()`` is a job (the bicycle table's are in
-`diva.study.runs.reproduce`).
+``method/friction/seed/config/config_hash/run()`` is a job: the bicycle table's are in
+`diva.study.experiments.bicycle`, and `StoredJob` stores any function's run by its config.
 """
 
 from __future__ import annotations
@@ -65,6 +65,45 @@ class Job:
         """Runs the job (`run_job`). Any job with `method`, `friction`, `seed`, `config`,
         `config_hash` and `run` can go through `run_sweep` and the store."""
         return run_job(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class StoredJob:
+    """Any stored run: ``function(seed=seed, **params)`` keyed by ``{"task": task,
+    **params}`` and the seed. `function` (``"module:name"``, imported in the worker) returns
+    the run's metrics, JSON-ready, with ``steps`` and ``success`` (the store's columns);
+    its path is not in the key, so the function may move. Quacks like `Job` for the store
+    and the backends (`method` is the task, `friction` 0)."""
+
+    task: str
+    function: str
+    params: tuple[tuple[str, object], ...]
+    seed: int = 0
+
+    @property
+    def method(self) -> str:
+        """The store's ``method`` column: the task."""
+        return self.task
+
+    friction = 0.0  # the store's ``friction`` column: no hill car
+
+    def config(self) -> dict:
+        """The full configuration of the run, without its seed."""
+        return {"task": self.task, **dict(self.params)}
+
+    def config_hash(self) -> str:
+        """The store's key, with the seed (as `Job.config_hash`)."""
+        return config_hash(self.config())
+
+    def run(self) -> dict:
+        """Runs it; returns its metrics with the run's wall time."""
+        import importlib
+
+        module, name = self.function.split(":")
+        start = time.perf_counter()
+        metrics = getattr(importlib.import_module(module), name)(seed=self.seed,
+                                                                 **dict(self.params))
+        return {**metrics, "wall_s": time.perf_counter() - start}
 
 
 MAX_POINTS = 10_000  # frictions of one sweep
