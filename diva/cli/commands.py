@@ -230,7 +230,7 @@ def _list_experiments(args) -> int:
 
     protocol = QUICK if args.quick else FULL
     listed = [{"name": e.name, "chapter": e.chapter, "question": e.question,
-               "pages": list(e.pages), "rows": len(e.jobs(protocol))}
+               "pages": list(e.pages), "rows": len(e.stored_jobs(protocol))}
               for e in EXPERIMENTS.values()]
     if args.json:
         print_json({"protocol": protocol.name, "experiments": listed})

@@ -68,11 +68,16 @@ class Experiment:
     """One experiment of the registry. `parts(context)` returns its named parts in order,
     each a call whose return value `diva reproduce` reports as that part's files (a
     sweep's ``{"ran", "skipped"}`` counts its rows); `jobs(protocol)` lists its stored
-    rows (none for a page computed afresh)."""
+    rows (None: a page computed afresh, no rows)."""
 
     name: str
     chapter: str
     question: str
     pages: tuple[str, ...]  # written, relative to the output folder
     parts: Callable[[Context], list[tuple[str, Callable[[], Any]]]]
-    jobs: Callable[[Protocol], list] = lambda protocol: []
+    jobs: Callable[[Protocol], list] | None = None  # None: no stored rows
+
+    def stored_jobs(self, protocol: Protocol) -> list:
+        """The experiment's stored rows under `protocol` (none for a page computed
+        afresh)."""
+        return [] if self.jobs is None else self.jobs(protocol)
