@@ -114,3 +114,12 @@ def test_a_killed_worker_or_no_memory_is_one_line_and_no_result(error, monkeypat
     captured = capsys.readouterr()
     assert captured.out == "" and len(captured.err.splitlines()) == 1
     assert "no result recorded" in captured.err and "Traceback" not in captured.err
+
+
+def test_a_reader_that_closes_stdout_early_gets_no_traceback():
+    # `diva ... --json | head`: the pipe closes before the result is written.
+    process = subprocess.Popen([sys.executable, "-m", "diva.cli", "reproduce", "--list",
+                                "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()  # long before the interpreter has imported diva
+    stderr = process.communicate(timeout=60)[1].decode()
+    assert process.returncode == 1 and "Traceback" not in stderr, stderr

@@ -7,6 +7,7 @@ logs to stderr; bad input exits 2 with one line, no traceback.
 """
 
 import errno
+import os
 import signal
 import sqlite3
 import sys
@@ -62,6 +63,10 @@ def _dispatch(args) -> int:
     except PhysicsDivergenceError as error:  # never recorded as a result
         print(f"diva: error: the simulation diverged, no result recorded: {error}",
               file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # stdout closed early (`diva ... --json | head`): say nothing
+        # more; Python's own recipe, so that the exit flush does not raise again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except OSError as error:  # a full disk or a file-size limit: the machine, not a bug
         if error.errno not in _DISK_ERRORS:
