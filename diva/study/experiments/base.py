@@ -62,6 +62,30 @@ class Context:
     n_jobs: int = -1
     progress: bool = False
 
+    def run(self, jobs: list, sweep: str) -> dict:
+        """Runs the `jobs` the store lacks, under `sweep`, on the context's backend
+        (`diva.study.runs.sweep.run_sweep`); returns its counts."""
+        from diva.study.runs.sweep import run_sweep
+
+        return run_sweep(jobs, self.db, sweep, self.backend, self.address, self.n_jobs,
+                         self.progress)
+
+    def rows(self, jobs: list, sweep: str) -> list[dict]:
+        """The stored row of every job, in order, read without writing the store."""
+        from diva.study.runs.store import ResultStore
+
+        store = ResultStore(self.db, readonly=True)
+        try:
+            return store.job_rows(jobs, sweep)
+        finally:
+            store.close()
+
+    def write(self, page: str, text: str) -> list[str]:
+        """Writes `text` to `page` under the output folder; returns its path."""
+        path = self.out / page
+        path.write_text(text)
+        return [str(path)]
+
 
 @dataclasses.dataclass(frozen=True)
 class Experiment:

@@ -12,7 +12,6 @@ import numpy as np
 from diva.study import stored_fields
 from diva.study.experiments.base import Context, Experiment, Protocol
 from diva.study.runs.jobs import config_hash
-from diva.study.runs.store import ResultStore
 
 SWEEP = "bicycle"  # the store's sweep name of the table's rows
 BORN = 2  # the table's first rows: after the ranker's choice (`diva.study.GENERATIONS`)
@@ -76,13 +75,8 @@ def bicycle_jobs(protocol: Protocol) -> list[BicycleJob]:
             for model, recipe, method in ROWS for seed in range(protocol.bicycle_runs)]
 
 
-def bicycle_table(db, jobs: list[BicycleJob], runs: int) -> str:
-    """The bicycle table (markdown) from the stored runs of `jobs`."""
-    store = ResultStore(db, readonly=True)
-    try:
-        rows = store.job_rows(jobs, SWEEP)
-    finally:
-        store.close()
+def bicycle_table(rows: list[dict], jobs: list[BicycleJob], runs: int) -> str:
+    """The bicycle table (markdown) from the stored `rows` of `jobs`."""
     lines = ["| row | command | balanced | median steps | label truthfulness |\n",
              "|---|---|---|---|---|\n"]
     for model, recipe, method in ROWS:
@@ -103,27 +97,19 @@ def bicycle_table(db, jobs: list[BicycleJob], runs: int) -> str:
 def render(context: Context) -> str:
     """The table's page from the stored rows."""
     protocol = context.protocol
+    jobs = bicycle_jobs(protocol)
     return ("# Bicycle table\n\n"
             f"Made by `{context.command}` ({protocol.name} protocol): "
             f"{protocol.bicycle_runs} runs per row (seeds 0 .. {protocol.bicycle_runs - 1}), "
             f"each learning its own utility and balancing from upright for up to "
             f"{protocol.bicycle_steps:,} control steps of 0.01 s.\n\n"
-            + bicycle_table(context.db, bicycle_jobs(protocol), protocol.bicycle_runs))
-
-
-def _write(context: Context) -> list[str]:
-    page = context.out / PAGE
-    page.write_text(render(context))
-    return [str(page)]
+            + bicycle_table(context.rows(jobs, SWEEP), jobs, protocol.bicycle_runs))
 
 
 def _parts(context: Context):
-    from diva.study.runs.sweep import run_sweep
-
     jobs = bicycle_jobs(context.protocol)
-    return [("bicycle", lambda: run_sweep(jobs, context.db, SWEEP, context.backend,
-                                          context.address, context.n_jobs, context.progress)),
-            ("bicycle page", lambda: _write(context))]
+    return [("bicycle", lambda: context.run(jobs, SWEEP)),
+            ("bicycle page", lambda: context.write(PAGE, render(context)))]
 
 
 EXPERIMENT = Experiment(

@@ -55,14 +55,8 @@ def jobs(protocol: Protocol) -> list[StoredJob]:
 
 def render(context: Context) -> str:
     """The page from the stored rows."""
-    from diva.study.runs.store import ResultStore
-
     protocol = context.protocol
-    store = ResultStore(context.db, readonly=True)
-    try:
-        rows = store.job_rows(jobs(protocol), SWEEP)
-    finally:
-        store.close()
+    rows = context.rows(jobs(protocol), SWEEP)
     lines = [f"| {speed:g} | {m['outcome']} | {m['time_s']:.2f} | {m['peak_tilt']:.3g} | "
              f"{m['last_tilt']:.3g} | {m['crossings']} |\n"
              for speed, m in zip(SPEEDS, (row["metrics"] for row in rows), strict=True)]
@@ -79,19 +73,9 @@ def render(context: Context) -> str:
         "end (rad) | tilt sign changes |\n|---|---|---|---|---|---|\n" + "".join(lines))
 
 
-def _write(context: Context) -> list[str]:
-    page = context.out / PAGE
-    page.write_text(render(context))
-    return [str(page)]
-
-
 def _parts(context: Context):
-    from diva.study.runs.sweep import run_sweep
-
-    return [("bicycle fidelity", lambda: run_sweep(
-                jobs(context.protocol), context.db, SWEEP, context.backend, context.address,
-                context.n_jobs, context.progress)),
-            ("bicycle fidelity page", lambda: _write(context))]
+    return [("bicycle fidelity", lambda: context.run(jobs(context.protocol), SWEEP)),
+            ("bicycle fidelity page", lambda: context.write(PAGE, render(context)))]
 
 
 EXPERIMENT = Experiment(

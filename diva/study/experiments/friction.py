@@ -15,12 +15,10 @@ def _jobs(protocol: Protocol) -> list:
 
 def _parts(context: Context):
     from diva.study.runs.report import write_report
-    from diva.study.runs.sweep import run_sweep
 
     jobs = _jobs(context.protocol)
     return [
-        ("sweep", lambda: run_sweep(jobs, context.db, SWEEP, context.backend,
-                                    context.address, context.n_jobs, context.progress)),
+        ("sweep", lambda: context.run(jobs, SWEEP)),
         ("report", lambda: write_report(context.db, context.out / "figures", oracle=True,
                                         grid=context.protocol.oracle_grid, jobs=jobs,
                                         command=context.command,

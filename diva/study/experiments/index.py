@@ -46,12 +46,9 @@ def render() -> str:
     return "".join(lines)
 
 
-def _write(context: Context) -> list[str]:
-    page = context.out / PAGE
-    page.write_text(render())
-    return [str(page)]
+def _parts(context: Context):
+    return [("index", lambda: context.write(PAGE, render()))]
 
 
 EXPERIMENT = Experiment("index", "engineering", "Which page answers which question, and "
-                        "what makes it?", (PAGE,), lambda context: [("index",
-                                                                     lambda: _write(context))])
+                        "what makes it?", (PAGE,), _parts)
