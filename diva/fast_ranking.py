@@ -24,7 +24,8 @@ from scipy.optimize import minimize
 from sklearn.exceptions import NotFittedError
 from sklearn.kernel_approximation import Nystroem
 
-from diva.checks import check_choice
+from diva.checks import check_choice, check_int
+from diva.errors import InvalidInputError
 from diva.ranking import RankSVM
 from diva.saved import SavedUtilityError, check_count, check_shapes, read_npz, read_params
 from diva.types import ArrayLike, PathLike
@@ -95,6 +96,18 @@ class FastRankSVM(RankSVM):
         if x.ndim == 1:
             return self.decision_function(x[None, :])[0]
         return self._features(self._scaled(x)) @ self.coef_
+
+    def grouped_decision_function(self, states: ArrayLike, size: int) -> np.ndarray:
+        """U of each `size` consecutive rows of `states` ``(n, d)`` as `decision_function`
+        gives them on their own (one call per group: the lockstep episodes' leaves,
+        `diva.lockstep`; the exact ranker's kernel-expansion path does not apply here)."""
+        x = self._checked_states(states, "coef_")
+        size = check_int("size", size)
+        if x.ndim != 2 or len(x) % size:
+            raise InvalidInputError(f"states must be (n, d) with n a multiple of {size}, "
+                                    f"got {x.shape}")
+        return np.concatenate([self.decision_function(x[i:i + size])
+                               for i in range(0, len(x), size)])
 
     def _features(self, z: np.ndarray) -> np.ndarray:
         """``feature_map_.transform(z)`` by the same NumPy operations in the same order

@@ -16,7 +16,9 @@ and samples again). Here the objective is the utility U:
   itself is sample 0), rolls all out from the current state in one `mujoco.rollout` call
   (a persistent thread pool), and scores each by U at its end (``objective="end"``), by the
   mean of U at the ends of its knots' shares (``"path"``: U along the plan, `knots`
-  states of it), or — the reward planner, the yardstick — by the task's own reward summed
+  states of it), by U summed over the state after every control step (``"sum"``: a
+  learned reward, D-REX's, planned as the task's reward is), or — the reward planner, the
+  yardstick — by the task's own reward summed
   over every control step (``"reward"``; a task's ``batch_reward`` hook, where it has one,
   scores all of them in one call: `diva.tasks.suite_rewards`);
 - ``method="cem"`` repeats sample-and-refit `iterations` times around the mean of the
@@ -45,7 +47,7 @@ from diva.lookahead import MAX_DECISION_STEPS, as_utility
 from diva.simulator import _ROLLOUT_CONTROL, _ROLLOUT_STATE, PhysicsDivergenceError
 
 PLANNERS = ("greedy", "sampling", "cem")  # greedy: the discrete look-ahead (diva.lookahead)
-OBJECTIVES = ("end", "path", "reward")
+OBJECTIVES = ("end", "path", "sum", "reward")
 MAX_PLANNED_STEPS = MAX_DECISION_STEPS  # physics steps rolled out per decision (samples x horizon)
 
 
@@ -84,7 +86,7 @@ class SamplingPlanner:
         actuator's half range.
       iterations: CEM's sample-and-refit rounds (predictive sampling: 1).
       elites: CEM's plans the Gaussian is refitted to (unused by predictive sampling).
-      objective: "end", "path" or "reward" (see the module doc).
+      objective: "end", "path", "sum" or "reward" (see the module doc).
       seed: seed of the samples.
       nthread: rollout threads (None: the cores; 0: the calling thread only).
     """
@@ -231,6 +233,9 @@ class SamplingPlanner:
             ends = states[:, self._knot_ends]
             values = self.utility(self.state_vectors(ends.reshape(-1, size)))
             return np.asarray(values, dtype=float).reshape(n, self.knots).mean(axis=1)
+        if self.objective == "sum":  # a learned reward of every control step's state
+            values = self.utility(self.state_vectors(states.reshape(-1, size)))
+            return np.asarray(values, dtype=float).reshape(n, horizon).sum(axis=1)
         task = self.env.task
         rows, controls = states.reshape(n * horizon, size), self.controls(plans).reshape(
             n * horizon, -1)

@@ -15,7 +15,7 @@ import itertools
 import numpy as np
 
 from diva.actions import action_table
-from diva.lookahead import check_lookahead
+from diva.lookahead import as_utility, check_lookahead
 from diva.mss import neutral_action
 from diva.simulator import MuJoCoSimulator
 
@@ -23,10 +23,13 @@ from diva.simulator import MuJoCoSimulator
 class RewardPlanner:
     """``policy(time_step) -> action index``: the look-ahead of `GreedyPolicy` (depth,
     hold) scoring every action sequence by the task's reward summed along it; the physics
-    is left as it was."""
+    is left as it was. With `reward` (a batch function of state vectors, or anything with
+    ``decision_function``: a learned reward such as D-REX's), that reward of the state
+    after each control step is summed instead of the task's."""
 
-    def __init__(self, env, depth: int = 1, hold: int = 1):
+    def __init__(self, env, depth: int = 1, hold: int = 1, reward=None):
         self.env = env
+        self.reward = None if reward is None else as_utility(reward)
         self.simulator = MuJoCoSimulator.from_env(env)
         self.depth, self.hold = check_lookahead(self.simulator.n_actions, depth, hold)
         self._sequences = list(itertools.product(range(self.simulator.n_actions),
@@ -44,6 +47,9 @@ class RewardPlanner:
                 for action in sequence:
                     for _ in range(self.hold):
                         sim.step(action)
+                        if self.reward is not None:
+                            values[i] += float(self.reward(sim.state_vector()[None])[0])
+                            continue
                         physics.forward()  # the reward reads kinematics and sensors
                         values[i] += float(task.get_reward(physics))
         finally:

@@ -25,7 +25,11 @@ import dataclasses
 from diva.checks import check_choice, check_int
 from diva.errors import InvalidInputError
 
-METHODS = ("diva", "diva-mf")  # model-based look-ahead, model-free Qutility
+# Model-based look-ahead, model-free Qutility; the D-REX baseline (`diva.baselines.drex`);
+# the yardsticks on the same planner and starts: the task's demonstrator (a hand
+# controller), the planner over the task's reward, uniform random actions.
+METHODS = ("diva", "diva-mf", "drex", "hand", "reward", "random")
+YARDSTICKS = ("hand", "reward", "random")
 MAX_RUNS = 100_000  # independent runs per command (each one row or one result)
 MAX_JOBS = 1_000_000  # jobs of one sweep (their configurations are hashed up front)
 # Rank iteration's own starts are seeded from here up (below 2**32, numpy's RandomState
@@ -76,6 +80,7 @@ GENERATIONS = {
     8: "the MuJoCo bicycle's physics timestep (timestep)",
     9: "the MuJoCo bicycle's speed (speed)",
     10: "the rider's noise (rider_noise)",
+    11: "D-REX, its settings and the yardstick methods (drex_*)",
 }
 
 

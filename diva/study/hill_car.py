@@ -10,6 +10,7 @@ starts. It returns a plain JSON-ready dict ``{"config", "episodes", "summary", "
 import dataclasses
 
 from diva import tasks
+from diva.baselines.pump import EnergyPump
 from diva.checks import check_real
 from diva.evaluation import summarize
 from diva.iteration import Iterate, Run
@@ -23,6 +24,7 @@ from diva.study import MAX_RUNS, METHODS, check_iterations, pipeline, validate_f
 from diva.study import config_field as _field
 from diva.study.sections import (
     SAMPLING_FIELDS,
+    Drex,
     Iteration,
     ModelFree,
     Planning,
@@ -46,7 +48,8 @@ from diva.tasks.hill_car import ACTIONS as HILL_CAR_ACTIONS
     iteration=preset(Iteration, omit=("iteration_steps", "event"),
                      help={"iteration_runs": "iterations: greedy runs per iteration (half "
                                              "from valley starts, half from random states)"},
-                     iteration_runs=8, holdout=4))
+                     iteration_runs=8, holdout=4),
+    drex=preset(Drex))
 class HillCarConfig:
     """Model-based DIVA on the hill car (defaults: the paper's MSS, ranker by measurement;
     see docs/hill_car.md)."""
@@ -61,7 +64,11 @@ class HillCarConfig:
     episodes: int = _field(20, "evaluation episodes from seeded valley starts",
                            maximum=MAX_RUNS)
     seed: int = _field(0, "seed of everything", minimum=0)
-    method: str = _field("diva", "diva: model-based look-ahead; diva-mf: model-free Qutility",
+    method: str = _field("diva", "diva: model-based look-ahead; diva-mf: model-free "
+                                 "Qutility; drex: the D-REX baseline (a reward ranked from "
+                                 "the energy pump's noisy clone); hand: the energy pump "
+                                 "(push the way the car moves); reward: the look-ahead "
+                                 "over the task's reward; random: uniform random actions",
                          choices=METHODS)
 
     def validate(self) -> None:
@@ -71,6 +78,7 @@ class HillCarConfig:
         self.ranking.check()
         self.iteration.check()
         self.model_free.check()
+        self.drex.check()
         # Sizes, before any work: the look-ahead tree and the ranking problem.
         check_lookahead(3, self.depth, 1)
         self.ranking.check_constraints([self.mss_length])
@@ -125,6 +133,11 @@ class HillCarTask(pipeline.Task):
         return evaluate_policy(self.env, policy, episodes=self.config.episodes,
                                seed=self.seed, record=record, progress=progress)
 
+    demonstrator_name = "energy pump (hand)"
+
+    def demonstrator(self, env):
+        return EnergyPump(env)
+
 
 def iterate_hill_car_utility(env, config: HillCarConfig, ranker, sequences,
                              progress: bool = False, stop: bool = True) -> list[Iterate]:
@@ -156,7 +169,8 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
     task = HillCarTask(config)
     out = pipeline.run(task, method=config.method, ranking=config.ranking,
                        planning=config.planning, iteration=config.iteration,
-                       model_free=config.model_free, record=record, progress=progress)
+                       model_free=config.model_free, drex=config.drex, record=record,
+                       progress=progress)
     learned, ranker = out.learned, out.learned.chosen
     extra = {k: v for k, v in learned.record.items() if k != "transitions"}
     if out.qutility is not None:
@@ -168,8 +182,9 @@ def hill_car_run(config: HillCarConfig, progress: bool = False,
                      for e in episodes],
         "summary": summarize(episodes),
         "timings": out.timings,
-        "utility": {"support_vectors": len(getattr(ranker, "dual_coef_", ())),
-                    "constraints": ranker.n_constraints_},
+        "utility": None if ranker is None else {
+            "support_vectors": len(getattr(ranker, "dual_coef_", ())),
+            "constraints": ranker.n_constraints_},
         "transitions": out.transitions,
         **extra,
     }

@@ -17,6 +17,10 @@ import time
 import numpy as np
 from tqdm.auto import tqdm
 
+from diva.baselines.drex import learn_reward
+from diva.baselines.yardsticks import RandomPolicy, RewardPlanner
+from diva.errors import InvalidInputError
+from diva.evaluation import evaluate
 from diva.fast_ranking import make_ranker
 from diva.features import FeatureUtility
 from diva.iteration import (
@@ -31,8 +35,8 @@ from diva.iteration import (
 from diva.lookahead import GreedyPolicy
 from diva.planning import SamplingPlanner
 from diva.qutility import QPolicy, Qutility
-from diva.study import ITERATION_SEED
-from diva.study.sections import Iteration, ModelFree, Planning, Ranking
+from diva.study import ITERATION_SEED, YARDSTICKS
+from diva.study.sections import Drex, Iteration, ModelFree, Planning, Ranking
 
 
 class Task:
@@ -99,6 +103,34 @@ class Task:
         """The evaluation episodes of `policy`."""
         raise NotImplementedError
 
+    # -- D-REX and the yardsticks (methods 'drex', 'hand', 'reward', 'random') ----------
+    demonstrator_name = "hand controller"  # what `demonstrator` is, for the tables
+
+    def demonstrator(self, env):
+        """The task's demonstrator on `env` (D-REX's, and the 'hand' yardstick): a hand
+        controller."""
+        raise InvalidInputError(f"{type(self).__name__} has no demonstrator")
+
+    def drex_env(self):
+        """The environment D-REX's demonstrations and noisy rollouts run in."""
+        return self.env
+
+    def drex_rollouts(self, policy, count: int, seed: int) -> list[dict]:
+        """`count` recorded episodes of `policy` in `drex_env` (seeds ``seed, ...``),
+        from the task's own starts."""
+        return evaluate(self.drex_env(), policy, episodes=count, seed=seed, record=True)
+
+    def yardstick(self, method: str, planning: Planning):
+        """The policy of yardstick `method` on `env`: the demonstrator, the planner of
+        `planning` over the task's reward, or uniform random actions."""
+        if method == "hand":
+            return self.demonstrator(self.env)
+        if method == "random":
+            return RandomPolicy(self.env, seed=self.seed)
+        if planning.planner == "greedy":
+            return RewardPlanner(self.env, depth=planning.depth, hold=planning.hold)
+        return make_planner(self.env, None, planning, self.seed, objective="reward")
+
 
 @dataclasses.dataclass
 class Learned:
@@ -163,8 +195,12 @@ class Artifacts:
 def make_planner(env, utility, planning: Planning, seed: int = 0, objective=None):
     """The planner of `planning` on `env` scored by `utility`: `GreedyPolicy`, or a
     `diva.planning.SamplingPlanner` seeded by `seed` (``objective="reward"``: scored by
-    the task's reward instead, the yardstick)."""
+    the task's reward instead, the yardstick; ``"sum"``: `utility` summed along the plan,
+    a learned reward, the greedy look-ahead's through `RewardPlanner`)."""
     if planning.planner == "greedy":
+        if objective == "sum":  # a learned reward summed along the look-ahead
+            return RewardPlanner(env, depth=planning.depth, hold=planning.hold,
+                                 reward=utility)
         return GreedyPolicy(env, utility, depth=planning.depth, hold=planning.hold)
     return SamplingPlanner(env, utility, method=planning.planner, horizon=planning.horizon,
                            knots=planning.knots, samples=planning.samples,
@@ -261,18 +297,54 @@ def fit_qutility(task: Task, model_free: ModelFree, utility) -> Qutility:
                         pairs=task.qutility_pairs(model_free, transitions))
 
 
+def learn_drex(task: Task, drex: Drex, ranking: Ranking, progress: bool = False) -> Learned:
+    """D-REX's reward on `task` (`diva.baselines.drex.learn_reward`): the task's
+    demonstrator, its clone (or itself) rolled out at each noise level, the reward on the
+    components DIVA's utility sees, mirrored where `ranking` mirrors. As a `Learned`:
+    the noisy rollouts' states stand where the MSS do; ``record["drex"]`` says what it
+    learned from."""
+    t0 = time.perf_counter()
+    env = task.drex_env()
+    with tqdm(total=1, desc="learning the D-REX reward", disable=not progress,
+              leave=False) as bar:
+        found = learn_reward(
+            env, task.demonstrator(env), rollout=task.drex_rollouts,
+            demonstrations=drex.drex_demos, rollouts=drex.drex_rollouts,
+            snippet=drex.drex_snippet, pairs=drex.drex_pairs, gamma=drex.drex_gamma,
+            C=drex.drex_C, clone=drex.drex_policy == "cloned", features=task.features,
+            symmetry=task.symmetry if ranking.mirror else None, seed=task.seed)
+        bar.update()
+    record = {"drex": {"demonstrator": task.demonstrator_name, **found.record()}}
+    return Learned([e["states"] for e in found.rollouts], found.reward, found.utility, None,
+                   found.utility, record, found.transitions, time.perf_counter() - t0)
+
+
 def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,
         iteration: Iteration | None = None, model_free: ModelFree | None = None,
-        record: bool = False, progress: bool = False) -> Outcome:
+        drex: Drex | None = None, record: bool = False, progress: bool = False) -> Outcome:
     """The whole pipeline on `task`: `learn`, then (``method="diva-mf"``) the Qutility,
-    the policy, and its evaluation episodes (with their states if `record`)."""
+    the policy, and its evaluation episodes (with their states if `record`). Method
+    ``"drex"`` learns D-REX's reward instead of U (`learn_drex`) and plans on it; a
+    yardstick (``"hand"``, ``"reward"``, ``"random"``: `Task.yardstick`) learns
+    nothing."""
     t0 = time.perf_counter()
-    learned = learn(task, ranking, iteration, progress)
-    qutility, transitions = None, learned.transitions
-    if method == "diva-mf":
-        qutility = fit_qutility(task, model_free, learned.chosen)
-        transitions += model_free.transitions
-    policy = task.policy(learned.chosen, qutility, planning)
+    if method in YARDSTICKS:
+        learned = Learned([], None, None, None, None, {}, 0, 0.0)
+        policy, qutility = task.yardstick(method, planning), None
+        transitions = 0
+    elif method == "drex":
+        learned = learn_drex(task, drex or Drex(), ranking, progress)
+        qutility, transitions = None, learned.transitions
+        policy = make_planner(task.env, learned.chosen, planning, task.seed,
+                              objective="sum" if (drex or Drex()).drex_score == "sum"
+                              else None)
+    else:
+        learned = learn(task, ranking, iteration, progress)
+        qutility, transitions = None, learned.transitions
+        if method == "diva-mf":
+            qutility = fit_qutility(task, model_free, learned.chosen)
+            transitions += model_free.transitions
+        policy = task.policy(learned.chosen, qutility, planning)
     t1 = time.perf_counter()
     episodes = task.episodes(policy, record, progress)
     t2 = time.perf_counter()

@@ -195,6 +195,48 @@ class ModelFree:
             raise InvalidInputError(f"--pairs: {error}") from None
 
 
+MAX_DREX_EPISODES = 10_000  # demonstrations, or rollouts per noise level
+MAX_DREX_STATES = 20_000_000  # snippet states ranked (an int index each, twice per pair)
+
+
+@dataclasses.dataclass(frozen=True)
+class Drex:
+    """The D-REX baseline (method 'drex', `diva.baselines.drex`): a reward learned by
+    T-REX's loss from the demonstrator's clone rolled out at noise ε in (0.02, 0.25, 0.5,
+    0.75, 1), ranked less noisy first; planned by the study's own planner. It sees the
+    state components DIVA's utility sees, mirrored where DIVA's ranking is."""
+
+    drex_demos: int = config_field(5, "drex: demonstrator episodes (the demonstrations)",
+                                   maximum=MAX_DREX_EPISODES, since=11)
+    drex_rollouts: int = config_field(5, "drex: rollouts per noise level",
+                                      maximum=MAX_DREX_EPISODES, since=11)
+    drex_snippet: int = config_field(50, "drex: states per ranked snippet",
+                                     maximum=MAX_MSS_STATES, since=11)
+    drex_pairs: int = config_field(2000, "drex: ranked snippet pairs",
+                                   maximum=MAX_DREX_STATES, since=11)
+    drex_gamma: float = config_field(1.0, "drex: Gaussian kernel width of the reward (Nyström "
+                                          "features on [0, 1]-scaled states)", since=11)
+    drex_C: float = config_field(10.0, "drex: weight of the T-REX loss against the "
+                                       "reward's norm", since=11)
+    drex_policy: str = config_field("cloned", "drex: the policy the noise is injected into: "
+                                              "cloned from the demonstrations (the paper), "
+                                              "or the demonstrator itself",
+                                    choices=("cloned", "demonstrator"), since=11)
+    drex_score: str = config_field("end", "drex: plan on the learned reward at the plan's "
+                                          "end (as on U) or summed along it (as on the "
+                                          "task's reward)", choices=("end", "sum"), since=11)
+
+    def check(self) -> None:
+        """Raises `InvalidInputError` for a non-positive kernel width or loss weight, or
+        more snippet states (pairs x 2 x snippet) than `MAX_DREX_STATES`."""
+        _positive(self, "drex_gamma", "drex_C")
+        states = 2 * self.drex_pairs * self.drex_snippet
+        if states > MAX_DREX_STATES:
+            raise InvalidInputError(f"{self.drex_pairs:,} snippet pairs of {self.drex_snippet:,} "
+                                    f"states rank {states:,} snippet states, more than the "
+                                    f"{MAX_DREX_STATES:,} allowed")
+
+
 @dataclasses.dataclass(frozen=True)
 class Preset:
     """How one study uses a section: its defaults, the fields it leaves out, and its own
