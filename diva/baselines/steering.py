@@ -21,3 +21,16 @@ def discrete_steering(state, gain: float = 20.0, band: float = 1.0) -> int:
     if u < -band:
         return _STEER_RIGHT
     return _NOTHING
+
+
+class SteeringController:
+    """``policy(time_step) -> action index``: `discrete_steering` of the MuJoCo bicycle's
+    balance state, read from `env`'s physics (D-REX's demonstrator on the bicycle)."""
+
+    def __init__(self, env, gain: float = 20.0, band: float = 1.0):
+        self.env, self.gain, self.band = env, gain, band
+
+    def __call__(self, time_step=None) -> int:
+        del time_step
+        return discrete_steering(self.env.task.state_vector(self.env.physics), self.gain,
+                                 self.band)

@@ -11,13 +11,16 @@ from diva.checks import check_output_file, check_output_folder
 from diva.cli.output import echo, emit, print_iterations, print_json, record
 from diva.cli.parsers import BICYCLE_FIXED, SUITE_FIXED, given
 from diva.errors import InvalidInputError
-from diva.study import flag_name
+from diva.study import METHODS, flag_name
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
 
 def _run_hill_car(config: HillCarConfig, args) -> int:
     config.validate()
     if args.rrd is not None:
+        if config.method not in METHODS[:2]:
+            raise InvalidInputError(f"--rrd records DIVA's runs (--method "
+                                    f"{' or '.join(METHODS[:2])}), not method {config.method!r}")
         check_output_file("--rrd", args.rrd)
     start = time.perf_counter()
     echo(f"hill car, friction {config.friction}, {config.episodes} episodes ...")
@@ -49,7 +52,29 @@ def _hill_car_config(args) -> HillCarConfig:
 
 
 def _print_hill_car(result: dict) -> None:
-    config, summary = result["config"], result["summary"]
+    config = result["config"]
+    if config["method"] not in METHODS[:2]:
+        print(_baseline_line(result) + f" on {config['task']}, friction {config['friction']}")
+    else:
+        _print_hill_car_utility(result)
+    _print_hill_car_episodes(result)
+
+
+def _baseline_line(result: dict) -> str:
+    """What a D-REX or yardstick run was, in words."""
+    method = result["config"]["method"]
+    if method != "drex":
+        return {"hand": "the hand controller", "reward": "the look-ahead over the task's "
+                "reward", "random": "uniform random actions"}[method]
+    drex = result["drex"]
+    return (f"D-REX from {drex['demonstrations']} episodes of the {drex['demonstrator']}, "
+            f"{drex['rollouts']} noisy rollouts, {drex['pairs']:,} snippet pairs "
+            f"({drex['train_accuracy']:.0%} ordered right), {drex['transitions']:,} "
+            "transitions")
+
+
+def _print_hill_car_utility(result: dict) -> None:
+    config = result["config"]
     kind = "model-based" if config["method"] == "diva" else "model-free"
     print(f"DIVA ({kind}) on {config['task']}, friction {config['friction']}: "
           f"one {config['mss_length']}-state MSS from the goal ({config['behaviour']} action), "
@@ -59,6 +84,10 @@ def _print_hill_car(result: dict) -> None:
           + (f" ({result['utility']['support_vectors']} support states)"
              if config["ranker"] == "exact" else ""))
     print_iterations(result, "held-out mean steps to the goal")
+
+
+def _print_hill_car_episodes(result: dict) -> None:
+    summary = result["summary"]
     for episode in result["episodes"]:
         outcome = "reached the goal" if episode["success"] else "time limit"
         print(f"  episode seed {episode['seed']:>3}: {episode['steps']:>4} steps, {outcome}")
@@ -79,7 +108,8 @@ def bicycle(args) -> int:
     config.validate()
     if args.rrd is not None:
         if config.method != "diva":
-            raise InvalidInputError("--rrd records model-based bicycle runs only (--method diva)")
+            raise InvalidInputError("--rrd records model-based bicycle runs only (--method "
+                                    f"diva), not method {config.method!r}")
         check_output_file("--rrd", args.rrd)
     echo(f"bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} steps ...")
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
@@ -105,9 +135,11 @@ def _print_bicycle(result: dict, config) -> None:
         print(f"  run seed {episode['seed']:>3}: {episode['steps']:>6} steps, {outcome}"
               + chosen)
     s = result["summary"]
+    truth = s["label_truthfulness"]
     print(f"balanced {s['balanced']} of {s['runs']} runs ({config.steps} steps), median "
-          f"steps {s['median_steps']:g}, label truthfulness {s['label_truthfulness']:.2f}, "
-          f"wall {s['wall_s']:.1f} s")
+          f"steps {s['median_steps']:g}, "
+          + ("" if truth is None else f"label truthfulness {truth:.2f}, ")
+          + f"wall {s['wall_s']:.1f} s")
 
 
 def suite(args) -> int:
@@ -144,6 +176,8 @@ def suite(args) -> int:
                                 f"{what}")
     config.validate()
     if args.rrd is not None:
+        if config.method == "drex":
+            raise InvalidInputError("--rrd records DIVA and the yardsticks, not method 'drex'")
         check_output_file("--rrd", args.rrd)
     env = make_suite_env(config)  # a task without a known goal is refused here, before work
     echo(f"suite {config.name}, {config.method}, {config.episodes} episodes ...")

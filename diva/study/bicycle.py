@@ -23,6 +23,7 @@ from tqdm.auto import tqdm
 
 from diva import tasks
 from diva.actions import reflected_actions
+from diva.baselines.steering import SteeringController
 from diva.checks import check_int, check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate
@@ -47,6 +48,7 @@ from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import (
     MAX_RUNS,
     METHODS,
+    YARDSTICKS,
     check_iterations,
     parallel,
     pipeline,
@@ -56,6 +58,7 @@ from diva.study import command_line as study_command_line
 from diva.study import config_field as _field
 from diva.study.sections import (
     SAMPLING_FIELDS,
+    Drex,
     Iteration,
     ModelFree,
     Planning,
@@ -107,7 +110,10 @@ MAX_STEPS = 10_000_000  # control steps per episode (28 simulated hours)
                            "iteration_steps": "iterations: step limit of each greedy run "
                                               "(a run that lasts is cut: its merit is a "
                                               "bound)"},
-                     iteration_runs=8, holdout=4, iteration_steps=1000))
+                     iteration_runs=8, holdout=4, iteration_steps=1000),
+    drex=preset(Drex, help={"drex_demos": "drex: demonstrator episodes from random leans "
+                                          "(as rank iteration's runs: tilt up to 7 degrees, "
+                                          "each at most --iteration-steps)"}))
 class BicycleConfig:
     """One DIVA bicycle setting; the defaults are the paper's recipe."""
 
@@ -130,7 +136,12 @@ class BicycleConfig:
                         maximum=MAX_STEPS)
     initial_tilt: float = _field(0.0, "balance episodes start leaning this much (rad, as "
                                       "every angle here; recovery)")
-    method: str = _field("diva", "diva: look-ahead; diva-mf: Qutility (no simulator)",
+    method: str = _field("diva", "diva: look-ahead; diva-mf: Qutility (no simulator); "
+                                 "drex: the D-REX baseline (a reward ranked from the "
+                                 "steering controller's noisy clone, planned by the "
+                                 "look-ahead); hand: the discrete steering controller; "
+                                 "reward: the look-ahead over the task's reward; random: "
+                                 "uniform random actions (these four: MuJoCo bicycle)",
                          choices=METHODS)
     q_features: tuple[str, ...] | None = _field(
         None, "diva-mf: state components the Qutility sees (all: every one)")
@@ -171,6 +182,10 @@ class BicycleConfig:
         self.ranking.check()
         self.iteration.check()
         self.model_free.check()
+        self.drex.check()
+        if self.method in ("drex", *YARDSTICKS) and self.model != "mujoco":
+            raise InvalidInputError(f"method {self.method!r} runs on the MuJoCo bicycle "
+                                    "(--model mujoco)")
         feature_indices(STATE_NAMES, self.features)
         feature_indices(STATE_NAMES, self.q_features)
         # The rankers' memory bounds, checked before any work (mirroring doubles).
@@ -498,6 +513,22 @@ class MuJoCoBicycleTask(BicycleTask):
             return QPolicy(self.env, qutility, observe=rider_state_vector)
         return super().policy(utility, qutility, planning)
 
+    demonstrator_name = "discrete steering controller (hand)"
+
+    def demonstrator(self, env):
+        return SteeringController(env)
+
+    def drex_env(self):
+        if self._short_env is None:
+            self._short_env = make_env(self.short, self.seed)
+        return self._short_env
+
+    def drex_rollouts(self, policy, count, seed):
+        # From random leans, as rank iteration's runs, each to the fall or its step limit.
+        leans = [np.random.default_rng(seed + i).uniform(-_LEAN, _LEAN) for i in range(count)]
+        return evaluate(self.drex_env(), policy, episodes=count, seed=seed, record=True,
+                        starts=leans)
+
     def episodes(self, policy, record, progress):
         (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed)
         steps = min(episode["steps"], self.config.steps)
@@ -683,7 +714,8 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
     config.validate()
     out = pipeline.run(bicycle_task(config, seed), method=config.method,
                        ranking=config.ranking, planning=config.planning,
-                       iteration=config.iteration, model_free=config.model_free)
+                       iteration=config.iteration, model_free=config.model_free,
+                       drex=config.drex)
     learned, (episode,) = out.learned, out.episodes
     extra = dict(learned.record)
     if out.qutility is not None:
@@ -692,7 +724,10 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
     return {"seed": int(seed), "steps": int(episode["steps"]),
             "success": bool(episode["success"]), **extra,
             "mss_states": int(sum(len(s) for s in learned.sequences)),
-            "label_truthfulness": label_truthfulness(learned.sequences),
+            # Of the MSS: D-REX's rollouts and the yardsticks have none.
+            "label_truthfulness": (label_truthfulness(learned.sequences)
+                                   if config.method in METHODS[:2] else None),
+            "transitions": out.transitions,
             "learn_s": out.timings["learn_s"], "balance_s": out.timings["evaluate_s"]}
 
 
@@ -729,7 +764,9 @@ def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,
             "balanced": sum(e["success"] for e in episodes),
             "success_rate": float(np.mean([e["success"] for e in episodes])),
             "median_steps": float(np.median(steps)),
-            "label_truthfulness": float(np.mean([e["label_truthfulness"] for e in episodes])),
+            "label_truthfulness": (None if config.method not in METHODS[:2] else
+                                   float(np.mean([e["label_truthfulness"]
+                                                  for e in episodes]))),
             "wall_s": time.perf_counter() - start,
         },
     }

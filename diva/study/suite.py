@@ -38,6 +38,7 @@ from diva.study import command_line as study_command_line
 from diva.study import config_field as _field
 from diva.study.sections import (
     SAMPLING_FIELDS,
+    Drex,
     Iteration,
     Planning,
     Ranking,
@@ -56,7 +57,7 @@ from diva.tasks.suite import (
 RECIPES = ("falls", "random", "goal")
 UNTIL = ("fall", "length")  # what ends a goal-recipe sequence
 STARTS = ("suite", "hanging")
-SUITE_METHODS = ("diva", "hand", "reward", "random", "neutral")
+SUITE_METHODS = ("diva", "hand", "reward", "random", "neutral", "drex")
 # The hand controller's tasks (one actuator, a swing-up to upright at rest).
 HAND_DOMAINS = ("pendulum", "cartpole", "acrobot")
 
@@ -74,7 +75,11 @@ HAND_DOMAINS = ("pendulum", "cartpole", "acrobot")
                            "event": "iterations: what a run's steps count to: goal "
                                     "(entering the success region), fall (leaving it), "
                                     "auto (fall for balance tasks, else goal)"},
-                     iteration_runs=8, holdout=4, iteration_steps=500))
+                     iteration_runs=8, holdout=4, iteration_steps=500),
+    drex=preset(Drex, help={"drex_demos": "drex: demonstrator episodes from the suite's "
+                                          "starts (the hand controller on pendulum, "
+                                          "cartpole and acrobot; elsewhere the reward "
+                                          "planner)"}))
 class SuiteConfig:
     """Model-based DIVA on an adapted suite task. The defaults are the goal recipe —
     random actions from goal states, each sequence run to its length, beside zero-control
@@ -150,6 +155,7 @@ class SuiteConfig:
             raise InvalidInputError(f"starts 'hanging' is defined for {', '.join(HAND_DOMAINS)}"
                                     f" only, got {self.name}")
         check_iterations(self)
+        self.drex.check()
         if self.push_length == 1:
             raise InvalidInputError("push_length must be 0 (none) or >= 2 states, got 1")
         self.ranking.check()
@@ -173,7 +179,7 @@ class SuiteConfig:
         actions (3 per actuator, every combination) and `n_sub_steps` physics steps per
         control step; before any work. The random, neutral and hand yardsticks plan
         nothing and rank nothing: only the table's size binds them."""
-        if self.method not in ("diva", "reward"):
+        if self.method not in ("diva", "reward", "drex"):
             return
         self.planning.check(n_actions, n_sub_steps)
         if self.method != "diva":
@@ -233,6 +239,7 @@ def paper_config(**changes) -> SuiteConfig:
 # Field groups, from the sections that declare them.
 RANKING_FIELDS = frozenset(f.name for f in dataclasses.fields(Ranking))
 SAMPLING_ONLY = frozenset(SAMPLING_FIELDS) - {"planner"}  # read by sampling/cem only
+DREX_FIELDS = frozenset(f.name for f in dataclasses.fields(Drex))
 ITERATION_RUN_FIELDS = frozenset(f.name for f in dataclasses.fields(Iteration)) - {
     "iterations"}  # read only with iterations > 0
 
@@ -242,17 +249,23 @@ def unused_fields(config: SuiteConfig) -> set[str]:
     iteration's without iterations, and the learning fields of a yardstick (the one rule:
     the CLI refuses such a flag when it is given; `command_line` leaves them out)."""
     unused = set()
+    if config.method != "drex":
+        unused |= DREX_FIELDS
+    elif config.drex_score == "sum":
+        unused.add("plan_score")  # the learned reward is summed along the plan
     if config.method != "diva":
         unused |= {"recipe", "mss_length", "until", "push_length", "random_mss",
-                   "neutral_mss", "neutral_length", "perturbation", "features",
-                   "iterations"} | RANKING_FIELDS
+                   "neutral_mss", "neutral_length", "perturbation", "iterations"} | (
+            RANKING_FIELDS - ({"mirror"} if config.method == "drex" else set()))
+        if config.method != "drex":  # D-REX's reward sees DIVA's components
+            unused.add("features")
     elif config.recipe == "falls":
         unused |= {"random_mss", "neutral_mss", "neutral_length", "until"}
     elif config.recipe == "random":
         unused |= {"push_length", "perturbation", "neutral_mss", "neutral_length", "until"}
     else:
         unused |= {"perturbation"}
-    if config.method not in ("diva", "reward"):
+    if config.method not in ("diva", "reward", "drex"):
         unused |= {"depth", "hold", "planner"} | SAMPLING_ONLY
     elif config.planner == "greedy":
         unused |= SAMPLING_ONLY
@@ -384,6 +397,20 @@ class SuiteTask(pipeline.Task):
         return [_greedy_run(self.env, policy, seed + i, start, c.iteration_steps, self.event)
                 for i in range(count)]
 
+    @property
+    def demonstrator_name(self) -> str:
+        return ("energy pump + LQR (hand)" if self._hand else
+                "reward planner (the same planner on the task's reward)")
+
+    @property
+    def _hand(self) -> bool:
+        return not self.config.env and self.config.domain in HAND_DOMAINS
+
+    def demonstrator(self, env):
+        if self._hand:
+            return EnergyPumpLQR(env)
+        return yardstick(env, dataclasses.replace(self.config, method="reward"))
+
     def episodes(self, policy, record, progress):
         c = self.config
         starts = (None if c.starts == "suite"
@@ -508,13 +535,13 @@ def suite_run(config: SuiteConfig, progress: bool = False, record: bool = False,
     if env is None:
         env = make_suite_env(config)
     task = SuiteTask(config, env)
-    if config.method == "diva":
-        out = pipeline.run(task, method="diva", ranking=config.ranking,
+    if config.method in ("diva", "drex"):
+        out = pipeline.run(task, method=config.method, ranking=config.ranking,
                            planning=config.planning, iteration=config.iteration,
-                           record=record, progress=progress)
+                           drex=config.drex, record=record, progress=progress)
         learned, episodes, policy = out.learned, out.episodes, out.policy
         ranker, sequences, history = learned.chosen, learned.sequences, learned.history
-        extra = learned.record or {"transitions": learned.transitions}
+        extra = {"transitions": learned.transitions, **learned.record}
         timings = {"learn_s": out.timings["learn_s"], "evaluate_s": out.timings["evaluate_s"]}
     else:
         ranker, sequences, history, extra = None, [], None, {}
