@@ -210,7 +210,7 @@ class Drex:
                                    maximum=MAX_DREX_EPISODES, since=11)
     drex_rollouts: int = config_field(5, "drex: rollouts per noise level",
                                       maximum=MAX_DREX_EPISODES, since=11)
-    drex_snippet: int = config_field(50, "drex: states per ranked snippet",
+    drex_snippet: int = config_field(20, "drex: states per ranked snippet",
                                      maximum=MAX_MSS_STATES, since=11)
     drex_pairs: int = config_field(2000, "drex: ranked snippet pairs",
                                    maximum=MAX_DREX_STATES, since=11)

@@ -6,13 +6,14 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `friction`: the friction sweep and its tables (the paper's Fig. 2);
 - `bicycle`: the bicycle table;
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
+- `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
 - `index`: ``docs/index.md``, every page of the documentation with its question;
 - `base`: `Experiment`, `Context` and the protocols (`FULL`, `QUICK`);
 - `pages`: the catalogue of the pages no experiment writes yet.
 """
 
 from diva.errors import InvalidInputError
-from diva.study.experiments import bicycle, bicycle_fidelity, fig1, friction, index
+from diva.study.experiments import bicycle, bicycle_fidelity, drex, fig1, friction, index
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
 
 __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", "find"]
@@ -20,7 +21,7 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 # In the order `diva reproduce` runs them.
 EXPERIMENTS: dict[str, Experiment] = {module.EXPERIMENT.name: module.EXPERIMENT
                                       for module in (fig1, friction, bicycle, bicycle_fidelity,
-                                                     index)}
+                                                     drex, index)}
 
 
 def find(name: str) -> Experiment:

@@ -9,7 +9,7 @@ from diva.study.experiments.pages import PAGES
 
 PAGE = "index.md"
 CHAPTERS = ("overview", "hill car", "rank iteration", "bicycle", "bicycle, model-free", "suite",
-            "engineering")
+            "baselines", "engineering")
 
 
 def rows() -> list[tuple[str, str, str, str]]:

@@ -1,0 +1,408 @@
+"""DIVA beside D-REX (`diva.baselines.drex`): the same physics, actions, starts and
+planners, D-REX learning its reward from a demonstrator's noisy clone where DIVA learns
+U from bad behaviour alone; the demonstrator, the reward planner and random actions
+beside them. One stored row per hill-car friction and method, per bicycle run, per suite
+task and method; D-REX's settings chosen on the hill car's selection seeds."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.runs.jobs import StoredJob
+
+SWEEP = "drex"
+PAGE = "drex.md"
+METHODS = ("diva", "drex", "hand", "reward", "random")
+NAMES = {"diva": "DIVA", "drex": "D-REX", "hand": "demonstrator", "reward": "reward planner",
+         "random": "random"}
+FRICTIONS = (0.005, 0.01, 0.015, 0.02)
+SUITE_TASKS = (("pendulum", "swingup"), ("cartpole", "balance"),
+               ("cartpole", "balance_sparse"), ("cartpole", "swingup"),
+               ("cartpole", "swingup_sparse"), ("acrobot", "swingup"),
+               ("point_mass", "easy"), ("reacher", "easy"), ("walker", "stand"),
+               ("hopper", "stand"))
+HILL_CAR_SEED, BICYCLE_SEED, SUITE_SEED = 0, 1000, 100  # the tables' seed blocks
+# The D-REX settings screened on selection seeds, apart from every table's: the policy
+# the noise goes into and the snippet length on the hill car (episodes 500-519; at depth
+# 1, hold 1 the reward at the plan's end is its sum), the plan score on two suite
+# swing-ups (episodes 200-202).
+SELECTION_SEED, SUITE_SELECTION_SEED = 500, 200
+SELECTION = tuple((policy, snippet) for policy in ("cloned", "demonstrator")
+                  for snippet in (50, 20))
+SUITE_SELECTION = (("pendulum", "swingup"), ("cartpole", "swingup"))
+
+
+@dataclasses.dataclass(frozen=True)
+class Sizes:
+    """How much of the comparison a protocol runs."""
+
+    frictions: tuple[float, ...]
+    hill_car_episodes: int
+    bicycle_runs: int
+    bicycle_steps: int
+    suite_tasks: tuple[tuple[str, str], ...]
+    suite_episodes: int
+    drex: tuple[tuple[str, object], ...] = ()  # D-REX's data sizes, where not the default
+    selection: bool = True
+
+
+FULL = Sizes(FRICTIONS, 20, 20, 30000, SUITE_TASKS, 10)
+QUICK = Sizes((0.01,), 2, 1, 200, SUITE_TASKS[:1], 1,
+              (("drex_demos", 1), ("drex_rollouts", 1)), selection=False)
+
+
+def sizes(protocol: Protocol) -> Sizes:
+    """The comparison's sizes under `protocol`."""
+    return FULL if protocol.name == "full" else QUICK
+
+
+# -- the runs (each a stored row, keyed by its whole configuration) ------------------------
+
+def _job(task: str, function: str, config, seed: int) -> StoredJob:
+    fields = {k: v for k, v in dataclasses.asdict(config).items() if k != "seed"}
+    return StoredJob(task, f"{__name__}:{function}", tuple(fields.items()), seed)
+
+
+def _config(cls, fields: dict, **more):
+    # The store's JSON holds tuples as lists.
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()},
+               **more)
+
+
+def hill_car_row(seed: int, **fields) -> dict:
+    """`diva hill-car` of the config `fields`: goals reached, median steps, transitions
+    learned from, D-REX's record."""
+    from diva.study.hill_car import HillCarConfig, run_hill_car
+
+    result = run_hill_car(_config(HillCarConfig, fields, seed=seed))
+    s = result["summary"]
+    reached = round(s["success_rate"] * s["episodes"])
+    return {"steps": int(s["median_steps"] or 0), "success": reached == s["episodes"],
+            "reached": reached, "episodes": s["episodes"], "median_steps": s["median_steps"],
+            "transitions": result["transitions"], "drex": result.get("drex")}
+
+
+def bicycle_run(seed: int, **fields) -> dict:
+    """One `diva bicycle` run of the config `fields`."""
+    from diva.study.bicycle import BicycleConfig, run_once
+
+    out = run_once(_config(BicycleConfig, fields), seed)
+    return {"steps": out["steps"], "success": out["success"],
+            "transitions": out["transitions"], "drex": out.get("drex")}
+
+
+def suite_row(seed: int, **fields) -> dict:
+    """`diva suite` of the config `fields`: the return, goals reached and held,
+    transitions, D-REX's record."""
+    from diva.study.suite import SuiteConfig, suite_run
+
+    result, _ = suite_run(_config(SuiteConfig, fields, seed=seed))
+    s = result["summary"]
+    return {"steps": s["held"], "success": s["held"] == s["episodes"],
+            "episodes": s["episodes"], "mean_return": s["mean_return"],
+            "sd_return": s["sd_return"], "reached": s["reached"], "held": s["held"],
+            "transitions": result.get("transitions", 0), "drex": result.get("drex")}
+
+
+def suite_methods(domain: str) -> tuple[str, ...]:
+    """The methods of a suite task's row: without a hand controller the demonstrator is
+    the reward planner, its own column."""
+    from diva.study.suite import HAND_DOMAINS
+
+    return METHODS if domain in HAND_DOMAINS else tuple(m for m in METHODS if m != "hand")
+
+
+def hill_car_config(size: Sizes, friction: float, method: str, **changes):
+    from diva.study.hill_car import HillCarConfig
+
+    extra = dict(size.drex) if method == "drex" else {}
+    return HillCarConfig(friction=friction, method=method, episodes=size.hill_car_episodes,
+                         seed=HILL_CAR_SEED, **{**extra, **changes})
+
+
+def bicycle_config(size: Sizes, method: str):
+    from diva.study.bicycle import default_variant
+
+    extra = dict(size.drex) if method == "drex" else {}
+    return default_variant("mujoco", method=method, steps=size.bicycle_steps, **extra)
+
+
+def suite_config(size: Sizes, domain: str, task: str, method: str):
+    from diva.study.suite import recipe_config
+
+    extra = dict(size.drex) if method == "drex" else {}
+    return recipe_config("goal", domain=domain, task=task, method=method,
+                         episodes=size.suite_episodes, seed=SUITE_SEED, **extra)
+
+
+def hill_car_jobs(size: Sizes) -> list[StoredJob]:
+    return [_job("hill_car/reach_top", "hill_car_row", hill_car_config(size, f, m),
+                 HILL_CAR_SEED) for f in size.frictions for m in METHODS]
+
+
+def bicycle_jobs(size: Sizes) -> list[StoredJob]:
+    return [_job("bicycle/balance", "bicycle_run", bicycle_config(size, m), BICYCLE_SEED + k)
+            for m in METHODS for k in range(size.bicycle_runs)]
+
+
+def suite_jobs(size: Sizes) -> list[StoredJob]:
+    return [_job("suite", "suite_row", suite_config(size, d, t, m), SUITE_SEED)
+            for d, t in size.suite_tasks for m in suite_methods(d)]
+
+
+def selection_configs(size: Sizes) -> tuple[list, list]:
+    """The screen's configs on selection seeds: each policy and snippet length at
+    frictions 0.01 and 0.02; each plan score on the suite's swing-ups."""
+    from diva.study.suite import recipe_config
+
+    if not size.selection:
+        return [], []
+    hill_car = [hill_car_config(size, f, "drex", seed=SELECTION_SEED, drex_policy=policy,
+                                drex_snippet=snippet)
+                for f in (0.01, 0.02) for policy, snippet in SELECTION]
+    suite = [recipe_config("goal", domain=d, task=t, method="drex", episodes=3,
+                           seed=SUITE_SELECTION_SEED, drex_score=score)
+             for d, t in SUITE_SELECTION for score in ("end", "sum")]
+    return hill_car, suite
+
+
+def selection_jobs(size: Sizes) -> list[StoredJob]:
+    hill_car, suite = selection_configs(size)
+    return ([_job("hill_car/reach_top", "hill_car_row", c, SELECTION_SEED) for c in hill_car]
+            + [_job("suite", "suite_row", c, SUITE_SELECTION_SEED) for c in suite])
+
+
+def jobs(protocol: Protocol) -> list[StoredJob]:
+    """Every stored row of the comparison under `protocol`."""
+    size = sizes(protocol)
+    return selection_jobs(size) + hill_car_jobs(size) + bicycle_jobs(size) + suite_jobs(size)
+
+
+# -- the page ------------------------------------------------------------------------------
+
+def _rows(context: Context, jobs_: list) -> list[dict]:
+    return [row["metrics"] for row in context.rows(jobs_, SWEEP)]
+
+
+def _hill_car_cell(m: dict) -> str:
+    median = "—" if m["median_steps"] is None else f"{m['median_steps']:g}"
+    return f"{m['reached']}/{m['episodes']}, {median}"
+
+
+def _hill_car_merit(m: dict) -> tuple:
+    return (m["reached"], -(m["median_steps"] or 0))  # more goals, then fewer steps
+
+
+def _commands(configs_and_commands) -> str:
+    return "".join(f"- `{text}`\n" for text in configs_and_commands)
+
+
+def _hill_car_command(config) -> str:
+    from diva.study import command_line
+    from diva.study.hill_car import HillCarConfig
+
+    return command_line("hill-car", config, HillCarConfig())
+
+
+def render(context: Context) -> str:
+    """The page from the stored rows."""
+    from diva.study import bicycle as bicycle_study
+    from diva.study import suite as suite_study
+    from diva.study.hill_car import HillCarConfig
+
+    size = sizes(context.protocol)
+    tasks, wins, transitions_ok = [], [], []  # per task: (name, DIVA >= D-REX, fewer data)
+    above = []  # where D-REX beats its demonstrator
+
+    def compare(name, merit, rows, transitions):
+        tasks.append(name)
+        wins.append(merit(rows["diva"]) >= merit(rows["drex"]))
+        transitions_ok.append(transitions["diva"] <= transitions["drex"])
+        if merit(rows["drex"]) > merit(rows["hand"]):
+            above.append(name)
+
+    # The screen.
+    hill_sel, suite_sel = selection_configs(size)
+    sel_rows = _rows(context, selection_jobs(size))
+    selection = ""
+    if hill_sel:
+        hill_rows, suite_rows = sel_rows[:len(hill_sel)], sel_rows[len(hill_sel):]
+        merit = {}
+        for config, m in zip(hill_sel, hill_rows, strict=True):
+            key = (config.drex_policy, config.drex_snippet)
+            reached, median = merit.get(key, (0, 0.0))
+            merit[key] = (reached + m["reached"], median + (m["median_steps"] or 1000.0))
+        best = max(merit, key=lambda k: (merit[k][0], -merit[k][1]))
+        defaults = HillCarConfig()
+        chosen = best == (defaults.drex_policy, defaults.drex_snippet)
+        score_sum = {}
+        for config, m in zip(suite_sel, suite_rows, strict=True):
+            score_sum[config.drex_score] = score_sum.get(config.drex_score, 0.0) + m[
+                "mean_return"]
+        best_score = max(score_sum, key=lambda k: (score_sum[k], k == "end"))
+        score_chosen = best_score == defaults.drex_score
+        selection = (
+            "## Settings, chosen on selection seeds\n\n"
+            "D-REX's own settings are the paper's noise schedule (ε 0.02, 0.25, 0.5, 0.75, "
+            "1; 5 demonstrations, 5 rollouts per level) and the snippet pairs of its code "
+            "(2,000 pairs here). Screened on seeds that no table uses — the hill car's "
+            f"episodes {SELECTION_SEED}-{SELECTION_SEED + 19} (one friction per row), the "
+            f"suite swing-ups' episodes {SUITE_SELECTION_SEED}-{SUITE_SELECTION_SEED + 2}"
+            " — the noise's policy and the snippet length (the hill car's look-ahead "
+            "holds each action one step, so there the reward at the plan's end is its "
+            "sum), and on the suite the plan's score:\n\n"
+            "| task | setting | goals / return | D-REX transitions |\n|---|---|---|---|\n"
+            + "".join(f"| hill car, friction {c.friction} | {c.drex_policy}, snippet "
+                      f"{c.drex_snippet} | {_hill_car_cell(m)} | {m['transitions']:,} |\n"
+                      for c, m in zip(hill_sel, hill_rows, strict=True))
+            + "".join(f"| {c.domain}/{c.task} | score at the plan's {c.drex_score} | "
+                      f"{m['mean_return']:.0f} | {m['transitions']:,} |\n"
+                      for c, m in zip(suite_sel, suite_rows, strict=True))
+            + f"\nChosen by the most goals over both frictions, then the fewest steps: "
+            f"**{best[0]}, snippet {best[1]}** "
+            + ("(the default of `--method drex`)" if chosen else
+               "(**not** the default of `--method drex`: the default is "
+               f"{defaults.drex_policy}, snippet {defaults.drex_snippet})")
+            + f"; on the suite by the summed return: **the score at the plan's {best_score}** "
+            + ("(the default)" if score_chosen else
+               f"(**not** the default, {defaults.drex_score})") + ".\n\nCommands:\n\n"
+            + _commands(_hill_car_command(c) for c in hill_sel)
+            + _commands(suite_study.command_line(c) for c in suite_sel) + "\n")
+
+    # The hill car.
+    hill = _rows(context, hill_car_jobs(size))
+    hill_configs = [hill_car_config(size, f, m) for f in size.frictions for m in METHODS]
+    lines = []
+    for k, friction in enumerate(size.frictions):
+        rows = dict(zip(METHODS, hill[k * len(METHODS):(k + 1) * len(METHODS)],
+                        strict=True))
+        compare(f"hill car {friction}", _hill_car_merit, rows,
+                {m: rows[m]["transitions"] for m in rows})
+        lines.append(f"| {friction} | " + " | ".join(_hill_car_cell(rows[m]) for m in METHODS)
+                     + f" | {rows['diva']['transitions']:,} | {rows['drex']['transitions']:,} |\n")
+    hill_text = (
+        f"## The hill car\n\nGoals reached of {size.hill_car_episodes} episodes from the "
+        f"valley (seeds {HILL_CAR_SEED}-{HILL_CAR_SEED + size.hill_car_episodes - 1}), "
+        "median steps to the goal of those that reached it; the greedy depth-1 look-ahead "
+        "for DIVA, D-REX and the reward planner (the task's reward is -1 every step). The "
+        "demonstrator is the energy pump (`--method hand`: push the way the car moves).\n\n"
+        "| friction | " + " | ".join(NAMES[m] for m in METHODS)
+        + " | transitions DIVA | transitions D-REX |\n|---|" + "---|" * (len(METHODS) + 2)
+        + "\n" + "".join(lines) + "\nCommands:\n\n"
+        + _commands(_hill_car_command(c) for c in hill_configs) + "\n")
+
+    # The bicycle.
+    bike = _rows(context, bicycle_jobs(size))
+    runs = size.bicycle_runs
+    per = {m: bike[i * runs:(i + 1) * runs] for i, m in enumerate(METHODS)}
+
+    def balanced(rows):
+        return sum(r["success"] for r in rows)
+
+    def median(values):
+        values = sorted(values)
+        n = len(values)
+        return values[n // 2] if n % 2 else (values[n // 2 - 1] + values[n // 2]) / 2
+
+    summary = {m: {"balanced": balanced(per[m]), "median": median([r["steps"] for r in per[m]]),
+                   "transitions": median([r["transitions"] for r in per[m]])}
+               for m in METHODS}
+    compare("bicycle", lambda s: (s["balanced"], s["median"]), summary,
+            {m: summary[m]["transitions"] for m in METHODS})
+    bike_text = (
+        f"## The MuJoCo bicycle\n\nRuns balanced for {size.bicycle_steps:,} control steps "
+        f"of {runs} (seeds {BICYCLE_SEED}-{BICYCLE_SEED + runs - 1}, each learning "
+        "afresh), upright start; DIVA is the MuJoCo default (`--model mujoco`), D-REX "
+        "and the reward planner plan with its look-ahead (depth 1, each action held 5 "
+        "control steps) on the same components (tilt and its rate, mirrored). The "
+        "demonstrator is the discrete steering controller (`--method hand`); D-REX's "
+        "demonstrations and rollouts start from random leans (tilt up to 7°) and last at "
+        "most 1,000 steps.\n\n| method | balanced | median steps | transitions per run "
+        "(median) |\n|---|---|---|---|\n"
+        + "".join(f"| {NAMES[m]} | {summary[m]['balanced']}/{runs} | {summary[m]['median']:g} "
+                  f"| {summary[m]['transitions']:,.0f} |\n" for m in METHODS)
+        + "\nCommands:\n\n" + _commands(
+            bicycle_study.command_line(bicycle_config(size, m), "diva", runs, BICYCLE_SEED)
+            for m in METHODS) + "\n")
+
+    # The suite.
+    suite = iter(_rows(context, suite_jobs(size)))
+    lines, commands, details = [], [], []
+    for domain, task in size.suite_tasks:
+        methods = suite_methods(domain)
+        rows = {m: next(suite) for m in methods}
+        commands += [suite_study.command_line(suite_config(size, domain, task, m))
+                     for m in methods]
+        if "hand" not in rows:
+            rows["hand"] = rows["reward"]
+        name = f"{domain}/{task}"
+        compare(name, lambda m: m["mean_return"], rows,
+                {m: rows[m]["transitions"] for m in rows})
+        cells = [f"{rows[m]['mean_return']:.0f} ± {rows[m]['sd_return']:.0f}" for m in METHODS]
+        if "hand" not in methods:
+            cells[METHODS.index("hand")] = "= reward planner"
+        lines.append(f"| {name} | " + " | ".join(cells)
+                     + f" | {rows['diva']['transitions']:,} | {rows['drex']['transitions']:,} |\n")
+        drex = rows["drex"]["drex"]
+        levels = ", ".join(f"{level['mean_return']:.0f}" for level in drex["levels"])
+        details.append(f"| {name} | {drex['demonstrator']} | {drex['demonstrator_return']:.0f} "
+                       f"| {levels} | {drex['train_accuracy']:.2f} |\n")
+    suite_text = (
+        f"## The suite\n\nThe return (mean ± sd) of {size.suite_episodes} episodes from "
+        f"the suite's own starts (seeds {SUITE_SEED}-{SUITE_SEED + size.suite_episodes - 1}), "
+        "the tasks of the suite table; DIVA is `diva suite DOMAIN TASK` with no flags (the "
+        "goal recipe and the sampling planner: 32 plans of 20 steps), D-REX plans with "
+        "the same planner and sees the same components. The demonstrator is the energy "
+        "pump + LQR (`--method hand`) where there is one; elsewhere the reward planner "
+        "(the same planner on the task's reward) demonstrates.\n\n"
+        "| task | " + " | ".join(NAMES[m] for m in METHODS)
+        + " | transitions DIVA | transitions D-REX |\n|---|" + "---|" * (len(METHODS) + 2)
+        + "\n" + "".join(lines)
+        + "\nWhat D-REX learned from: the demonstrator's own return in its demonstrations, "
+        "the mean return of the cloned policy's rollouts at each noise level (ε 0.02, "
+        "0.25, 0.5, 0.75, 1), and the fraction of its snippet pairs its reward orders "
+        "right:\n\n| task | demonstrator | its return | rollouts' return by ε | pairs "
+        "ordered |\n|---|---|---|---|---|\n" + "".join(details)
+        + "\nCommands:\n\n" + _commands(commands) + "\n")
+
+    won = [t for t, w in zip(tasks, wins, strict=True) if w]
+    cheap = [t for t, w, c in zip(tasks, wins, transitions_ok, strict=True) if w and c]
+    lost = [t for t, w in zip(tasks, wins, strict=True) if not w]
+    verdict = (
+        "## In short\n\n"
+        f"- DIVA at or above D-REX: **{len(won)} of {len(tasks)}** tasks"
+        f" ({len(cheap)} of them with no more transitions); D-REX ahead on "
+        + (", ".join(lost) if lost else "none") + ".\n"
+        "- D-REX above its own demonstrator (the paper's claim): "
+        + (", ".join(above) if above else "nowhere") + ".\n"
+        "- What D-REX needs that DIVA does not: a demonstrator that already does the task "
+        "(a hand controller, or the reward planner, which needs the task's reward), its "
+        "episodes, and the clone's noisy rollouts — data drawn from the task's own starts "
+        "by a policy that works. DIVA needs the target state, a way to run bad behaviour "
+        "from it, and nothing that succeeds.\n\n")
+    return (
+        "# DIVA beside D-REX\n\n"
+        f"Made by `{context.command}` (experiment `drex`, {context.protocol.name} protocol), "
+        "one stored row per hill-car friction and method, per bicycle run, per suite task "
+        "and method.\n\n"
+        "D-REX (Brown, Goo and Niekum, CoRL 2019; `diva.baselines.drex`, `--method drex`): "
+        "clone the demonstrator (k nearest neighbours on its states), roll the clone out "
+        "with a random action in place of its own at probability ε, rank the rollouts' "
+        "snippets less noisy first (equal lengths, the less noisy one starting no "
+        "earlier), learn a state reward by T-REX's loss (Bradley-Terry on the snippets' "
+        "summed rewards; Nyström features of the project's fast ranker, the loss its "
+        "own), and plan on it with the task's planner. Every column runs on the same "
+        "physics, actions, starts and planner; *transitions* counts the control steps each "
+        "learned from (D-REX: the demonstrations and the rollouts).\n\n"
+        + verdict + selection + hill_text + bike_text + suite_text)
+
+
+def _parts(context: Context):
+    return [("D-REX comparison", lambda: context.run(jobs(context.protocol), SWEEP)),
+            ("D-REX page", lambda: context.write(PAGE, render(context)))]
+
+
+EXPERIMENT = Experiment(
+    "drex", "baselines", "How does DIVA compare with D-REX, which ranks a demonstrator's "
+    "noisy clone?", (PAGE,), _parts, jobs)
