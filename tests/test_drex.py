@@ -175,3 +175,16 @@ def test_fast_ranker_groups_score_as_each_group_alone():
     assert np.array_equal(grouped, alone)
     with pytest.raises(InvalidInputError, match="multiple of 5"):
         ranker.grouped_decision_function(leaves, 5)
+
+
+def test_hill_car_drex_and_the_fast_ranker_run_through_the_lockstep_episodes():
+    from diva.study.hill_car import HillCarConfig, run_hill_car
+
+    fast = run_hill_car(HillCarConfig(ranker="fast", mss_length=200, episodes=2))
+    assert fast["summary"]["episodes"] == 2  # it crashed in the lockstep evaluation
+    drex = run_hill_car(HillCarConfig(method="drex", episodes=2, drex_demos=1,
+                                      drex_rollouts=1, drex_pairs=100))
+    assert drex["transitions"] == drex["drex"]["transitions"] > 0
+    assert [level["epsilon"] for level in drex["drex"]["levels"]] == [0.02, 0.25, 0.5, 0.75,
+                                                                     1.0]
+    assert drex["utility"]["constraints"] == 100

@@ -6,7 +6,7 @@ import pytest
 
 from diva import cli
 from diva.study.bicycle import model_free_variant
-from diva.study.experiments import QUICK
+from diva.study.experiments import EXPERIMENTS, QUICK
 from diva.study.experiments.bicycle import ROWS as BICYCLE_ROWS
 from diva.study.experiments.bicycle import BicycleJob, bicycle_jobs
 
@@ -25,6 +25,7 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     assert first["protocol"] == "quick"
     assert list(first["wall_s"]) == ["fig1", "sweep", "report", "bicycle", "bicycle page",
                                      "bicycle fidelity", "bicycle fidelity page",
+                                     "D-REX comparison", "D-REX page",
                                      "index"]  # every experiment's parts, in order
     assert (out / "index.md").read_text().startswith("# The documentation, page by page")
     for name in ("figures/fig1_hill_car_f0.01.png", "figures/fig2_friction.png"):
@@ -45,10 +46,16 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
         len(QUICK.frictions) * 4 + sum(len(f) * runs for _, f, runs in QUICK.sarsa_budgets)
     assert first["files"]["bicycle"]["ran"] == len(BICYCLE_ROWS) * QUICK.bicycle_runs
 
+    drex = (out / "drex.md").read_text()
+    assert "| 0.01 |" in drex and "| pendulum/swingup |" in drex and "| D-REX |" in drex
+    assert first["files"]["D-REX comparison"]["ran"] == len(EXPERIMENTS["drex"].stored_jobs(
+        QUICK))
+
     second = _reproduce(capsys, out)  # everything is in the store now
     assert second["files"]["sweep"]["ran"] == second["files"]["bicycle"]["ran"] == 0
     assert (out / "figures" / "fig2_friction.md").read_text() == fig2
     assert (out / "reproduce_bicycle.md").read_text() == bicycle
+    assert (out / "drex.md").read_text() == drex
 
 
 def test_bicycle_jobs_have_one_key_per_row_and_seed():

@@ -13,9 +13,11 @@ from diva.study.runs.jobs import StoredJob
 
 SWEEP = "drex"
 PAGE = "drex.md"
-METHODS = ("diva", "drex", "hand", "reward", "random")
-NAMES = {"diva": "DIVA", "drex": "D-REX", "hand": "demonstrator", "reward": "reward planner",
-         "random": "random"}
+# D-REX as the paper runs it (the noise in the demonstrator's clone) and its named variant
+# (the noise in the demonstrator itself: no cloning error).
+METHODS = ("diva", "drex", "drex-demonstrator", "hand", "reward", "random")
+NAMES = {"diva": "DIVA", "drex": "D-REX", "drex-demonstrator": "D-REX, demonstrator's noise",
+         "hand": "demonstrator", "reward": "reward planner", "random": "random"}
 FRICTIONS = (0.005, 0.01, 0.015, 0.02)
 SUITE_TASKS = (("pendulum", "swingup"), ("cartpole", "balance"),
                ("cartpole", "balance_sparse"), ("cartpole", "swingup"),
@@ -107,33 +109,41 @@ def suite_row(seed: int, **fields) -> dict:
 
 def suite_methods(domain: str) -> tuple[str, ...]:
     """The methods of a suite task's row: without a hand controller the demonstrator is
-    the reward planner, its own column."""
+    the reward planner, its own column, and D-REX runs on its clone only (noise in the
+    planner itself would make each of its 25 rollouts a planned episode)."""
     from diva.study.suite import HAND_DOMAINS
 
-    return METHODS if domain in HAND_DOMAINS else tuple(m for m in METHODS if m != "hand")
+    return METHODS if domain in HAND_DOMAINS else tuple(
+        m for m in METHODS if m not in ("hand", "drex-demonstrator"))
+
+
+def _method(size: Sizes, method: str) -> dict:
+    """The config fields of a table's method (D-REX's variant is method 'drex')."""
+    if not method.startswith("drex"):
+        return {"method": method}
+    variant = {"drex_policy": "demonstrator"} if method == "drex-demonstrator" else {}
+    return {"method": "drex", **dict(size.drex), **variant}
 
 
 def hill_car_config(size: Sizes, friction: float, method: str, **changes):
     from diva.study.hill_car import HillCarConfig
 
-    extra = dict(size.drex) if method == "drex" else {}
-    return HillCarConfig(friction=friction, method=method, episodes=size.hill_car_episodes,
-                         seed=HILL_CAR_SEED, **{**extra, **changes})
+    return HillCarConfig(**{"friction": friction, **_method(size, method),
+                            "episodes": size.hill_car_episodes, "seed": HILL_CAR_SEED,
+                            **changes})
 
 
 def bicycle_config(size: Sizes, method: str):
     from diva.study.bicycle import default_variant
 
-    extra = dict(size.drex) if method == "drex" else {}
-    return default_variant("mujoco", method=method, steps=size.bicycle_steps, **extra)
+    return default_variant("mujoco", steps=size.bicycle_steps, **_method(size, method))
 
 
 def suite_config(size: Sizes, domain: str, task: str, method: str):
     from diva.study.suite import recipe_config
 
-    extra = dict(size.drex) if method == "drex" else {}
-    return recipe_config("goal", domain=domain, task=task, method=method,
-                         episodes=size.suite_episodes, seed=SUITE_SEED, **extra)
+    return recipe_config("goal", domain=domain, task=task, episodes=size.suite_episodes,
+                         seed=SUITE_SEED, **_method(size, method))
 
 
 def hill_car_jobs(size: Sizes) -> list[StoredJob]:
@@ -213,14 +223,19 @@ def render(context: Context) -> str:
 
     size = sizes(context.protocol)
     tasks, wins, transitions_ok = [], [], []  # per task: (name, DIVA >= D-REX, fewer data)
-    above = []  # where D-REX beats its demonstrator
+    wins_both = []  # DIVA at or above both D-REX variants
+    above, above_variant = [], []  # where D-REX (its variant) beats the demonstrator
 
     def compare(name, merit, rows, transitions):
         tasks.append(name)
+        variant = rows.get("drex-demonstrator")
         wins.append(merit(rows["diva"]) >= merit(rows["drex"]))
+        wins_both.append(wins[-1] and (variant is None or merit(rows["diva"]) >= merit(variant)))
         transitions_ok.append(transitions["diva"] <= transitions["drex"])
         if merit(rows["drex"]) > merit(rows["hand"]):
             above.append(name)
+        if variant is not None and merit(variant) > merit(rows["hand"]):
+            above_variant.append(name)
 
     # The screen.
     hill_sel, suite_sel = selection_configs(size)
@@ -336,10 +351,12 @@ def render(context: Context) -> str:
                      for m in methods]
         if "hand" not in rows:
             rows["hand"] = rows["reward"]
+            rows["drex-demonstrator"] = None
         name = f"{domain}/{task}"
         compare(name, lambda m: m["mean_return"], rows,
-                {m: rows[m]["transitions"] for m in rows})
-        cells = [f"{rows[m]['mean_return']:.0f} ± {rows[m]['sd_return']:.0f}" for m in METHODS]
+                {m: rows[m]["transitions"] for m in rows if rows[m] is not None})
+        cells = ["—" if rows[m] is None else
+                 f"{rows[m]['mean_return']:.0f} ± {rows[m]['sd_return']:.0f}" for m in METHODS]
         if "hand" not in methods:
             cells[METHODS.index("hand")] = "= reward planner"
         lines.append(f"| {name} | " + " | ".join(cells)
@@ -371,11 +388,13 @@ def render(context: Context) -> str:
     lost = [t for t, w in zip(tasks, wins, strict=True) if not w]
     verdict = (
         "## In short\n\n"
-        f"- DIVA at or above D-REX: **{len(won)} of {len(tasks)}** tasks"
-        f" ({len(cheap)} of them with no more transitions); D-REX ahead on "
-        + (", ".join(lost) if lost else "none") + ".\n"
+        f"- DIVA at or above D-REX (the paper's: noise in the clone): **{len(won)} of "
+        f"{len(tasks)}** tasks ({len(cheap)} of them with no more transitions); D-REX "
+        "ahead on " + (", ".join(lost) if lost else "none") + ". DIVA at or above both "
+        f"D-REX variants: {sum(wins_both)} of {len(tasks)}.\n"
         "- D-REX above its own demonstrator (the paper's claim): "
-        + (", ".join(above) if above else "nowhere") + ".\n"
+        + (", ".join(above) if above else "nowhere") + "; with the demonstrator's own "
+        "noise: " + (", ".join(above_variant) if above_variant else "nowhere") + ".\n"
         "- What D-REX needs that DIVA does not: a demonstrator that already does the task "
         "(a hand controller, or the reward planner, which needs the task's reward), its "
         "episodes, and the clone's noisy rollouts — data drawn from the task's own starts "
