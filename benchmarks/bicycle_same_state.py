@@ -64,7 +64,7 @@ def agreement(config, utility, qutility, seed: int) -> float:
                                                  [0.02, 0.02, 0.1, 0.1], (200, 4))
     sim = RandlovBicycle(config.actions, noise=0.0)
     return model_based_agreement(None, qutility, utility, states, hold=HOLD, simulator=sim,
-                                 set_state=lambda s: sim.state.__setitem__(slice(None), s))
+                                 set_state=sim.set_state)
 
 
 def row(label, runs, steps, exact, along_falls):

@@ -456,7 +456,7 @@ def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
         sim = set_state = None  # the look-ahead on the env's own physics
     else:
         sim = RandlovBicycle(config.actions, noise=0.0)
-        set_state = lambda s: sim.state.__setitem__(slice(None), s)  # noqa: E731
+        set_state = sim.set_state
     same = model_based_agreement(learned.env, qutility, learned.utility, states,
                                  depth=config.depth, hold=config.hold, simulator=sim,
                                  set_state=set_state)

@@ -88,6 +88,10 @@ class RandlovBicycle:
         return self.state.copy()
 
     # -- the real system -----------------------------------------------------------------
+    def set_state(self, state) -> None:
+        """Puts the bicycle at balance state ``(θ, ω, dθ/dt, dω/dt)`` (copied in place)."""
+        self.state[:] = state
+
     def act(self, action: int) -> None:
         """One control step with noise on the displacement."""
         torque, displacement = self.controls[action]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from diva.baselines.drex import NOISE_SCHEDULE
 from diva.study.experiments.base import Context, Experiment, Protocol
 from diva.study.runs.jobs import StoredJob
 
@@ -288,10 +289,14 @@ def render(context: Context) -> str:
     # The hill car.
     hill = _rows(context, hill_car_jobs(size))
     hill_configs = [hill_car_config(size, f, m) for f in size.frictions for m in METHODS]
-    lines = []
+    lines, clone_lines = [], []
     for k, friction in enumerate(size.frictions):
         rows = dict(zip(METHODS, hill[k * len(METHODS):(k + 1) * len(METHODS)],
                         strict=True))
+        # The hill car's reward is -1 a step: a return is minus the steps run.
+        clone_lines.append(f"| {friction} | {-rows['drex']['drex']['demonstrator_return']:.0f} | "
+                           + " | ".join(f"{level['mean_steps']:.0f}"
+                                        for level in rows["drex"]["drex"]["levels"]) + " |\n")
         compare(f"hill car {friction}", _hill_car_merit, rows,
                 {m: rows[m]["transitions"] for m in rows})
         lines.append(f"| {friction} | " + " | ".join(_hill_car_cell(rows[m]) for m in METHODS)
@@ -304,7 +309,12 @@ def render(context: Context) -> str:
         "demonstrator is the energy pump (`--method hand`: push the way the car moves).\n\n"
         "| friction | " + " | ".join(NAMES[m] for m in METHODS)
         + " | transitions DIVA | transitions D-REX |\n|---|" + "---|" * (len(METHODS) + 2)
-        + "\n" + "".join(lines) + "\nCommands:\n\n"
+        + "\n" + "".join(lines)
+        + "\nWhat D-REX learned from: the demonstrator's mean steps to the goal in its "
+        "demonstrations, and the clone's mean steps (to the goal, or the 1,000-step limit) "
+        "at each noise level:\n\n| friction | demonstrator | "
+        + " | ".join(f"ε {e:g}" for e in NOISE_SCHEDULE) + " |\n|---|---|"
+        + "---|" * len(NOISE_SCHEDULE) + "\n" + "".join(clone_lines) + "\nCommands:\n\n"
         + _commands(_hill_car_command(c) for c in hill_configs) + "\n")
 
     # The bicycle.
@@ -325,6 +335,8 @@ def render(context: Context) -> str:
                for m in METHODS}
     compare("bicycle", lambda s: (s["balanced"], s["median"]), summary,
             {m: summary[m]["transitions"] for m in METHODS})
+    levels = [median([r["drex"]["levels"][i]["mean_steps"] for r in per["drex"]])
+              for i in range(len(NOISE_SCHEDULE))]
     bike_text = (
         f"## The MuJoCo bicycle\n\nRuns balanced for {size.bicycle_steps:,} control steps "
         f"of {runs} (seeds {BICYCLE_SEED}-{BICYCLE_SEED + runs - 1}, each learning "
@@ -337,7 +349,10 @@ def render(context: Context) -> str:
         "(median) |\n|---|---|---|---|\n"
         + "".join(f"| {NAMES[m]} | {summary[m]['balanced']}/{runs} | {summary[m]['median']:g} "
                   f"| {summary[m]['transitions']:,.0f} |\n" for m in METHODS)
-        + "\nCommands:\n\n" + _commands(
+        + "\nWhat D-REX learned from: the clone's mean steps before a fall (of at most "
+        "1,000) at each noise level, the median over the runs: "
+        + ", ".join(f"ε {e:g}: {v:.0f}" for e, v in zip(NOISE_SCHEDULE, levels, strict=True))
+        + ".\n\nCommands:\n\n" + _commands(
             bicycle_study.command_line(bicycle_config(size, m), "diva", runs, BICYCLE_SEED)
             for m in METHODS) + "\n")
 
