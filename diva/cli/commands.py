@@ -11,16 +11,16 @@ from diva.checks import check_output_file, check_output_folder
 from diva.cli.output import echo, emit, print_iterations, print_json, record
 from diva.cli.parsers import BICYCLE_FIXED, SUITE_FIXED, given
 from diva.errors import InvalidInputError
-from diva.study import METHODS, flag_name
+from diva.study import DIVA_METHODS, flag_name
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
 
 def _run_hill_car(config: HillCarConfig, args) -> int:
     config.validate()
     if args.rrd is not None:
-        if config.method not in METHODS[:2]:
+        if config.method not in DIVA_METHODS:
             raise InvalidInputError(f"--rrd records DIVA's runs (--method "
-                                    f"{' or '.join(METHODS[:2])}), not method {config.method!r}")
+                                    f"{' or '.join(DIVA_METHODS)}), not method {config.method!r}")
         check_output_file("--rrd", args.rrd)
     start = time.perf_counter()
     echo(f"hill car, friction {config.friction}, {config.episodes} episodes ...")
@@ -53,7 +53,7 @@ def _hill_car_config(args) -> HillCarConfig:
 
 def _print_hill_car(result: dict) -> None:
     config = result["config"]
-    if config["method"] not in METHODS[:2]:
+    if config["method"] not in DIVA_METHODS:
         print(_baseline_line(result) + f" on {config['task']}, friction {config['friction']}")
     else:
         _print_hill_car_utility(result)

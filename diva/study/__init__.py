@@ -28,8 +28,9 @@ from diva.errors import InvalidInputError
 # Model-based look-ahead, model-free Qutility; the D-REX baseline (`diva.baselines.drex`);
 # the yardsticks on the same planner and starts: the task's demonstrator (a hand
 # controller), the planner over the task's reward, uniform random actions.
-METHODS = ("diva", "diva-mf", "drex", "hand", "reward", "random")
+DIVA_METHODS = ("diva", "diva-mf")
 YARDSTICKS = ("hand", "reward", "random")
+METHODS = (*DIVA_METHODS, "drex", *YARDSTICKS)
 MAX_RUNS = 100_000  # independent runs per command (each one row or one result)
 MAX_JOBS = 1_000_000  # jobs of one sweep (their configurations are hashed up front)
 # Rank iteration's own starts are seeded from here up (below 2**32, numpy's RandomState

@@ -46,6 +46,7 @@ from diva.qutility import (
 )
 from diva.simulator import MuJoCoSimulator, preserved
 from diva.study import (
+    DIVA_METHODS,
     MAX_RUNS,
     METHODS,
     YARDSTICKS,
@@ -726,7 +727,7 @@ def run_once(config: BicycleConfig, seed: int) -> dict:
             "mss_states": int(sum(len(s) for s in learned.sequences)),
             # Of the MSS: D-REX's rollouts and the yardsticks have none.
             "label_truthfulness": (label_truthfulness(learned.sequences)
-                                   if config.method in METHODS[:2] else None),
+                                   if config.method in DIVA_METHODS else None),
             "transitions": out.transitions,
             "learn_s": out.timings["learn_s"], "balance_s": out.timings["evaluate_s"]}
 
@@ -764,7 +765,7 @@ def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,
             "balanced": sum(e["success"] for e in episodes),
             "success_rate": float(np.mean([e["success"] for e in episodes])),
             "median_steps": float(np.median(steps)),
-            "label_truthfulness": (None if config.method not in METHODS[:2] else
+            "label_truthfulness": (None if config.method not in DIVA_METHODS else
                                    float(np.mean([e["label_truthfulness"]
                                                   for e in episodes]))),
             "wall_s": time.perf_counter() - start,

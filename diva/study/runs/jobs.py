@@ -19,9 +19,9 @@ from collections.abc import Iterable
 
 from diva.checks import check_int
 from diva.errors import InvalidInputError
-from diva.study import MAX_JOBS, MAX_RUNS, stored_fields
-from diva.study import METHODS as DIVA_METHODS
+from diva.study import DIVA_METHODS, MAX_JOBS, MAX_RUNS, stored_fields
 
+# The friction sweep's methods (the paper's Fig. 2): DIVA both ways, rank iteration, SARSA.
 METHODS = (*DIVA_METHODS, "diva-iter", "sarsa")
 # The generation (`diva.study.GENERATIONS`) of each hill-car method's first stored rows:
 # the friction sweep's predate every entry; diva-iter's came after the ranker's choice.

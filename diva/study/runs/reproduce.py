@@ -76,6 +76,7 @@ def _command(quick: bool, out: Path, db: Path) -> str:
 
 def _summary(protocol, timings: dict, files: dict, quick: bool, out: Path,
              db: Path) -> str:
+    from diva.study.experiments import EXPERIMENTS
     from diva.study.experiments.bicycle import ROWS
 
     def runs(name):
@@ -94,10 +95,10 @@ def _summary(protocol, timings: dict, files: dict, quick: bool, out: Path,
         "`docs/PERFORMANCE.md`).\n\n| part | wall s | runs run | runs from the store |\n"
         "|---|---|---|---|\n" + rows
         + f"| total | {sum(timings.values()):.0f} | | |\n\n"
-        "Written: `figures/fig1_hill_car_f0.01.png` (Fig. 1), `figures/fig2_friction.png` and "
-        "`figures/fig2_friction.md` (Fig. 2, its table and the optimality ratios against "
-        "the oracle), `reproduce_bicycle.md` (the bicycle table), `bicycle_fidelity.md` "
-        "(the passive bicycle), `index.md` (every page with its question). Protocol: "
+        "Written, by experiment (each page's question in `index.md`): "
+        + "; ".join(f"{e.name}: " + ", ".join(f"`{page}`" for page in e.pages)
+                    for e in EXPERIMENTS.values())
+        + ". Protocol: "
         f"{len(protocol.frictions)} frictions x {len(METHODS)} methods x {protocol.runs} "
         f"runs, SARSA(λ) trained {protocol.sarsa_episodes} episodes"
         + "".join(f"; SARSA(λ) with {episodes} episodes at {', '.join(f'{f:g}' for f in fr)}"
@@ -105,4 +106,4 @@ def _summary(protocol, timings: dict, files: dict, quick: bool, out: Path,
         + f"; oracle grid "
         f"{protocol.oracle_grid[0]} x {protocol.oracle_grid[1]}; the bicycle "
         f"{len(ROWS)} rows x {protocol.bicycle_runs} runs of up to "
-        f"{protocol.bicycle_steps:,} steps.\n")
+        f"{protocol.bicycle_steps:,} steps; D-REX beside DIVA: `drex.md`'s tables.\n")
