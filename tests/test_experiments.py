@@ -61,7 +61,7 @@ def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_el
                                                       "results.sqlite"]
 
 
-@pytest.mark.parametrize("module", ["bicycle", "bicycle_fidelity"])
+@pytest.mark.parametrize("module", ["bicycle", "bicycle_fidelity", "drex"])
 def test_the_committed_pages_are_rendered_from_the_committed_store(module):
     import importlib
 
@@ -70,6 +70,14 @@ def test_the_committed_pages_are_rendered_from_the_committed_store(module):
     chapter = importlib.import_module(f"diva.study.experiments.{module}")
     context = Context(FULL, DOCS, DOCS / "results.sqlite", "diva reproduce")
     assert chapter.render(context) == (DOCS / chapter.PAGE).read_text()
+
+
+def test_drex_defaults_are_the_settings_its_screen_chose():
+    # The page computes the screen's choice from its stored rows and says whether
+    # `--method drex` defaults to it.
+    page = (DOCS / "drex.md").read_text()
+    assert "(the default of `--method drex`)" in page and "(the default)." in page
+    assert "**not** the default" not in page
 
 
 def test_a_stored_job_experiment_runs_once_and_renders_from_its_rows(tmp_path, capsys):

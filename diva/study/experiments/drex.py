@@ -127,6 +127,7 @@ def _method(size: Sizes, method: str) -> dict:
 
 
 def hill_car_config(size: Sizes, friction: float, method: str, **changes):
+    """The hill-car config of a table's cell (`changes`: the screen's settings)."""
     from diva.study.hill_car import HillCarConfig
 
     return HillCarConfig(**{"friction": friction, **_method(size, method),
@@ -135,12 +136,14 @@ def hill_car_config(size: Sizes, friction: float, method: str, **changes):
 
 
 def bicycle_config(size: Sizes, method: str):
+    """The MuJoCo bicycle config of a table's row: the MuJoCo default with `method`."""
     from diva.study.bicycle import default_variant
 
     return default_variant("mujoco", steps=size.bicycle_steps, **_method(size, method))
 
 
 def suite_config(size: Sizes, domain: str, task: str, method: str):
+    """The suite config of a table's cell: `diva suite DOMAIN TASK` with `method`."""
     from diva.study.suite import recipe_config
 
     return recipe_config("goal", domain=domain, task=task, episodes=size.suite_episodes,
@@ -148,16 +151,19 @@ def suite_config(size: Sizes, domain: str, task: str, method: str):
 
 
 def hill_car_jobs(size: Sizes) -> list[StoredJob]:
+    """One stored row per friction and method."""
     return [_job("hill_car/reach_top", "hill_car_row", hill_car_config(size, f, m),
                  HILL_CAR_SEED) for f in size.frictions for m in METHODS]
 
 
 def bicycle_jobs(size: Sizes) -> list[StoredJob]:
+    """One stored row per method and run (seed)."""
     return [_job("bicycle/balance", "bicycle_run", bicycle_config(size, m), BICYCLE_SEED + k)
             for m in METHODS for k in range(size.bicycle_runs)]
 
 
 def suite_jobs(size: Sizes) -> list[StoredJob]:
+    """One stored row per suite task and method."""
     return [_job("suite", "suite_row", suite_config(size, d, t, m), SUITE_SEED)
             for d, t in size.suite_tasks for m in suite_methods(d)]
 
@@ -179,6 +185,7 @@ def selection_configs(size: Sizes) -> tuple[list, list]:
 
 
 def selection_jobs(size: Sizes) -> list[StoredJob]:
+    """The screen's stored rows (none under the quick protocol)."""
     hill_car, suite = selection_configs(size)
     return ([_job("hill_car/reach_top", "hill_car_row", c, SELECTION_SEED) for c in hill_car]
             + [_job("suite", "suite_row", c, SUITE_SELECTION_SEED) for c in suite])
