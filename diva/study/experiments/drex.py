@@ -34,6 +34,7 @@ SELECTION_SEED, SUITE_SELECTION_SEED = 500, 200
 SELECTION = tuple((policy, snippet) for policy in ("cloned", "demonstrator")
                   for snippet in (50, 20))
 SUITE_SELECTION = (("pendulum", "swingup"), ("cartpole", "swingup"))
+SCORES = {"end": "at the plan's end", "sum": "summed along the plan"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -279,7 +280,7 @@ def render(context: Context) -> str:
             + "".join(f"| hill car, friction {c.friction} | {c.drex_policy}, snippet "
                       f"{c.drex_snippet} | {_hill_car_cell(m)} | {m['transitions']:,} |\n"
                       for c, m in zip(hill_sel, hill_rows, strict=True))
-            + "".join(f"| {c.domain}/{c.task} | score at the plan's {c.drex_score} | "
+            + "".join(f"| {c.domain}/{c.task} | the reward {SCORES[c.drex_score]} | "
                       f"{m['mean_return']:.0f} | {m['transitions']:,} |\n"
                       for c, m in zip(suite_sel, suite_rows, strict=True))
             + f"\nChosen by the most goals over both frictions, then the fewest steps: "
@@ -287,7 +288,7 @@ def render(context: Context) -> str:
             + ("(the default of `--method drex`)" if chosen else
                "(**not** the default of `--method drex`: the default is "
                f"{defaults.drex_policy}, snippet {defaults.drex_snippet})")
-            + f"; on the suite by the summed return: **the score at the plan's {best_score}** "
+            + f"; on the suite by the summed return: **the reward {SCORES[best_score]}** "
             + ("(the default)" if score_chosen else
                f"(**not** the default, {defaults.drex_score})") + ".\n\nCommands:\n\n"
             + _commands(_hill_car_command(c) for c in hill_sel)
