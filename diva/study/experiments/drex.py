@@ -234,6 +234,7 @@ def render(context: Context) -> str:
     tasks, wins, transitions_ok = [], [], []  # per task: (name, DIVA >= D-REX, fewer data)
     wins_both = []  # DIVA at or above both D-REX variants
     above, above_variant = [], []  # where D-REX (its variant) beats the demonstrator
+    ahead = {}  # where D-REX is ahead of DIVA: what its numbers were
 
     def compare(name, merit, rows, transitions):
         tasks.append(name)
@@ -385,6 +386,13 @@ def render(context: Context) -> str:
         lines.append(f"| {name} | " + " | ".join(cells)
                      + f" | {rows['diva']['transitions']:,} | {rows['drex']['transitions']:,} |\n")
         drex = rows["drex"]["drex"]
+        if not wins[-1]:
+            d, v = rows["drex"], rows["diva"]
+            ahead[name] = (f"{d['mean_return']:.0f} ± {d['sd_return']:.0f} against DIVA's "
+                           f"{v['mean_return']:.0f} ± {v['sd_return']:.0f} over "
+                           f"{d['episodes']} episodes; its demonstrator, the "
+                           f"{drex['demonstrator']}, returned "
+                           f"{drex['demonstrator_return']:.0f} in its demonstrations")
         levels = ", ".join(f"{level['mean_return']:.0f}" for level in drex["levels"])
         details.append(f"| {name} | {drex['demonstrator']} | {drex['demonstrator_return']:.0f} "
                        f"| {levels} | {drex['train_accuracy']:.2f} |\n")
@@ -413,7 +421,8 @@ def render(context: Context) -> str:
         "## In short\n\n"
         f"- DIVA at or above D-REX (the paper's: noise in the clone): **{len(won)} of "
         f"{len(tasks)}** tasks ({len(cheap)} of them with no more transitions); D-REX "
-        "ahead on " + (", ".join(lost) if lost else "none") + ". DIVA at or above both "
+        "ahead on " + (", ".join(f"{t} ({ahead[t]})" if t in ahead else t for t in lost)
+                       if lost else "none") + ". DIVA at or above both "
         f"D-REX variants: {sum(wins_both)} of {len(tasks)}.\n"
         "- D-REX above its own demonstrator (the paper's claim): "
         + (", ".join(above) if above else "nowhere") + "; with the demonstrator's own "
