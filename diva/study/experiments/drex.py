@@ -217,6 +217,13 @@ def _commands(configs_and_commands) -> str:
     return "".join(f"- `{text}`\n" for text in configs_and_commands)
 
 
+def _table_head(first: str) -> str:
+    """The head of a table with one column per method and the two transition counts."""
+    return (f"| {first} | " + " | ".join(NAMES[m] for m in METHODS)
+            + " | transitions DIVA | transitions D-REX |\n|---|"
+            + "---|" * (len(METHODS) + 2) + "\n")
+
+
 def _hill_car_command(config) -> str:
     from diva.study import command_line
     from diva.study.hill_car import HillCarConfig
@@ -316,9 +323,7 @@ def render(context: Context) -> str:
         "median steps to the goal of those that reached it; the greedy depth-1 look-ahead "
         "for DIVA, D-REX and the reward planner (the task's reward is -1 every step). The "
         "demonstrator is the energy pump (`--method hand`: push the way the car moves).\n\n"
-        "| friction | " + " | ".join(NAMES[m] for m in METHODS)
-        + " | transitions DIVA | transitions D-REX |\n|---|" + "---|" * (len(METHODS) + 2)
-        + "\n" + "".join(lines)
+        + _table_head("friction") + "".join(lines)
         + "\nWhat D-REX learned from: the demonstrator's mean steps to the goal in its "
         "demonstrations, and the clone's mean steps (to the goal, or the 1,000-step limit) "
         "at each noise level:\n\n| friction | demonstrator | "
@@ -404,9 +409,7 @@ def render(context: Context) -> str:
         "the same planner and sees the same components. The demonstrator is the energy "
         "pump + LQR (`--method hand`) where there is one; elsewhere the reward planner "
         "(the same planner on the task's reward) demonstrates.\n\n"
-        "| task | " + " | ".join(NAMES[m] for m in METHODS)
-        + " | transitions DIVA | transitions D-REX |\n|---|" + "---|" * (len(METHODS) + 2)
-        + "\n" + "".join(lines)
+        + _table_head("task") + "".join(lines)
         + "\nWhat D-REX learned from: the demonstrator's own return in its demonstrations, "
         "the mean return of the cloned policy's rollouts at each noise level (ε 0.02, "
         "0.25, 0.5, 0.75, 1), and the fraction of its snippet pairs its reward orders "
