@@ -333,11 +333,11 @@ def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,
         policy, qutility = task.yardstick(method, planning), None
         transitions = 0
     elif method == "drex":
-        learned = learn_drex(task, drex or Drex(), ranking, progress)
+        drex = drex or Drex()
+        learned = learn_drex(task, drex, ranking, progress)
         qutility, transitions = None, learned.transitions
         policy = make_planner(task.env, learned.chosen, planning, task.seed,
-                              objective="sum" if (drex or Drex()).drex_score == "sum"
-                              else None)
+                              objective="sum" if drex.drex_score == "sum" else None)
     else:
         learned = learn(task, ranking, iteration, progress)
         qutility, transitions = None, learned.transitions
