@@ -17,8 +17,8 @@ by time; D-REX needs a demonstrator and ranks whole runs by their noise:
    ``P = exp(R_b) / (exp(R_b) + exp(R_w))``, maximised.
 
 The reward is a utility-like object (``decision_function``): planned at the plan's end
-like DIVA's U, or summed along it like the task's reward (`diva.baselines.yardsticks.
-RewardPlanner` with ``reward=``, the sampling planner's ``objective="sum"``).
+like DIVA's U, or summed along it like the task's reward (`RewardPlanner` of
+`diva.baselines.yardsticks` with ``reward=``, the sampling planner's ``objective="sum"``).
 """
 
 from __future__ import annotations
