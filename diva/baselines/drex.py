@@ -223,6 +223,7 @@ class Drex:
       levels: each rollout's noise ε.
       better, worse: the snippet pairs ranked, indices into the rollouts' states.
       transitions: control steps run: the demonstrations' and the rollouts'.
+      features: indices of the state components the reward sees (None: all).
     """
 
     reward: TrexReward
@@ -233,6 +234,7 @@ class Drex:
     better: np.ndarray
     worse: np.ndarray
     transitions: int
+    features: np.ndarray | None = None
 
     def record(self) -> dict:
         """The JSON-ready summary: data sizes, each level's mean steps and return, and
@@ -244,7 +246,7 @@ class Drex:
         return {"demonstrations": len(self.demonstrations), "rollouts": len(self.rollouts),
                 "transitions": self.transitions, "pairs": len(self.better),
                 "train_accuracy": self.reward.snippet_accuracy(
-                    states[:, self._features] if self._features is not None else states,
+                    states if self.features is None else states[:, self.features],
                     self.better, self.worse),
                 "demonstrator_return": float(np.mean([e["return"]
                                                       for e in self.demonstrations])),
@@ -252,8 +254,6 @@ class Drex:
                             "mean_steps": float(np.mean([e["steps"] for e in episodes])),
                             "mean_return": float(np.mean([e["return"] for e in episodes]))}
                            for level, episodes in by_level.items()]}
-
-    _features: np.ndarray | None = None
 
 
 def learn_reward(env, demonstrator, *, rollout=None, noise=NOISE_SCHEDULE,

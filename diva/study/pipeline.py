@@ -127,9 +127,7 @@ class Task:
             return self.demonstrator(self.env)
         if method == "random":
             return RandomPolicy(self.env, seed=self.seed)
-        if planning.planner == "greedy":
-            return RewardPlanner(self.env, depth=planning.depth, hold=planning.hold)
-        return make_planner(self.env, None, planning, self.seed, objective="reward")
+        return reward_planner(self.env, planning, self.seed)
 
 
 @dataclasses.dataclass
@@ -207,6 +205,15 @@ def make_planner(env, utility, planning: Planning, seed: int = 0, objective=None
                            noise=planning.noise, iterations=planning.plan_iterations,
                            elites=planning.elites, seed=seed,
                            objective=objective or planning.plan_score)
+
+
+def reward_planner(env, planning: Planning, seed: int = 0):
+    """The planner of `planning` scoring its plans by the task's reward summed along
+    them (the yardstick): `RewardPlanner` for the look-ahead, else the sampling planner's
+    ``objective="reward"``."""
+    if planning.planner == "greedy":
+        return RewardPlanner(env, depth=planning.depth, hold=planning.hold)
+    return make_planner(env, None, planning, seed, objective="reward")
 
 
 def make_utility_ranker(ranking: Ranking, task: Task):

@@ -19,7 +19,7 @@ from dm_control.rl import control
 from diva import tasks
 from diva.actions import action_table, check_action_count, state_vector
 from diva.baselines.energy_lqr import EnergyPumpLQR
-from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy, RewardPlanner
+from diva.baselines.yardsticks import NeutralPolicy, RandomPolicy
 from diva.checks import check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import begin_episode, evaluate, policy_step, summarize
@@ -473,10 +473,7 @@ def yardstick(env, config: SuiteConfig):
     """The policy of a yardstick method of `config` (reward, random, neutral, hand) on
     `env`: the same actions, look-ahead and starts as DIVA's."""
     if config.method == "reward":
-        if config.planner != "greedy":
-            return pipeline.make_planner(env, None, config.planning, config.seed,
-                                         objective="reward")
-        return RewardPlanner(env, depth=config.depth, hold=config.hold)
+        return pipeline.reward_planner(env, config.planning, config.seed)
     if config.method == "random":
         return RandomPolicy(env, seed=config.seed)
     if config.method == "neutral":

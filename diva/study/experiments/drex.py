@@ -7,6 +7,7 @@ task and method; D-REX's settings chosen on the hill car's selection seeds."""
 from __future__ import annotations
 
 import dataclasses
+import statistics
 
 from diva.baselines.drex import NOISE_SCHEDULE
 from diva.study.experiments.base import Context, Experiment, Protocol
@@ -339,17 +340,13 @@ def render(context: Context) -> str:
     def balanced(rows):
         return sum(r["success"] for r in rows)
 
-    def median(values):
-        values = sorted(values)
-        n = len(values)
-        return values[n // 2] if n % 2 else (values[n // 2 - 1] + values[n // 2]) / 2
-
-    summary = {m: {"balanced": balanced(per[m]), "median": median([r["steps"] for r in per[m]]),
-                   "transitions": median([r["transitions"] for r in per[m]])}
+    summary = {m: {"balanced": balanced(per[m]),
+                   "median": statistics.median([r["steps"] for r in per[m]]),
+                   "transitions": statistics.median([r["transitions"] for r in per[m]])}
                for m in METHODS}
     compare("bicycle", lambda s: (s["balanced"], s["median"]), summary,
             {m: summary[m]["transitions"] for m in METHODS})
-    levels = [median([r["drex"]["levels"][i]["mean_steps"] for r in per["drex"]])
+    levels = [statistics.median([r["drex"]["levels"][i]["mean_steps"] for r in per["drex"]])
               for i in range(len(NOISE_SCHEDULE))]
     bike_text = (
         f"## The MuJoCo bicycle\n\nRuns balanced for {size.bicycle_steps:,} control steps "
