@@ -1,17 +1,15 @@
-"""The bicycle study on both models: default, ablation, recovery, diagnosis, model-free.
+"""The bicycle study's parts not yet in the package: the model-free decomposition.
 
-(The passive bicycle's fidelity moved into the package: `diva reproduce --experiment
-bicycle-fidelity`, `diva.study.experiments.bicycle_fidelity`.)
+(Moved into the package, each a `diva reproduce --experiment` from stored rows: the passive
+bicycle's fidelity (`bicycle-fidelity`), the MuJoCo default from upright and tilted with its
+hold-3 and 5 ms variants (`bicycle-default`), the ablation (`bicycle-ablation`), the 4-D
+utility's diagnosis (`bicycle-diagnosis`), Proposition 2's agreement (`bicycle-agreement`).)
 
-    python benchmarks/bicycle_study.py default   > docs/bicycle_default.md
-    python benchmarks/bicycle_study.py ablation  > docs/bicycle_ablation.md
-    python benchmarks/bicycle_study.py recovery  > docs/bicycle_recovery.md
-    python benchmarks/bicycle_study.py diagnosis > docs/bicycle_diagnosis.md
     python benchmarks/bicycle_study.py model-free > docs/bicycle_model_free.md
-    python benchmarks/bicycle_study.py agreement > docs/bicycle_agreement.md
-    python benchmarks/bicycle_study.py hold      > docs/bicycle_hold.md
-    python benchmarks/bicycle_study.py mf-goal   > docs/bicycle_mf_goal.md
-    python benchmarks/bicycle_study.py timestep  > docs/bicycle_timestep_balance.md
+    python benchmarks/bicycle_study.py labels     > docs/bicycle_labels.md
+    python benchmarks/bicycle_study.py class      > docs/bicycle_class.md
+    python benchmarks/bicycle_study.py data       > docs/bicycle_data.md
+    python benchmarks/bicycle_study.py mf-goal    > docs/bicycle_mf_goal.md
 
 Every run learns its own utility from fresh MSS (seeded by the run's seed) and balances
 for up to `--steps` control steps. Each part uses its own seed block, none of which was
@@ -25,19 +23,13 @@ that reproduces it.
 import argparse
 import dataclasses
 import json
-import math
 import os
 import platform
 import sys
 import time
 
-import numpy as np
-
-from diva import tasks
-from diva.baselines import discrete_steering
 from diva.evaluation import evaluate
 from diva.lookahead import GreedyPolicy, LookAhead
-from diva.qutility import model_based_agreement
 from diva.simulator import MuJoCoSimulator
 from diva.study.bicycle import (
     BicycleConfig,
@@ -48,7 +40,6 @@ from diva.study.bicycle import (
     model_free_variant,
     run_many,
 )
-from diva.tasks.randlov import RandlovBicycle
 
 HEADER = ("| command | balanced | median steps | label truthfulness | MSS states (first "
           "run) | wall s |\n|---|---|---|---|---|---|\n")
@@ -68,159 +59,6 @@ def row(config: BicycleConfig, runs: int, seed: int, recipe: str = "diva",
     return (f"| {name} | {s['balanced']}/{runs} | {s['median_steps']:g} | "
             f"{s['label_truthfulness']:.2f} | {result['episodes'][0]['mss_states']} | "
             f"{s['wall_s']:.0f} |\n")
-
-
-def part_default(args, out):
-    runs, steps = args.runs or 100, args.steps or 30000
-    out(f"Runs balanced for {steps:,} control steps ({runs} runs, seeds from 1000).\n\n"
-        + HEADER)
-    config = default_variant("mujoco", steps=steps)
-    if args.from_json:  # the CLI's own output for exactly this command
-        with open(args.from_json) as handle:
-            result = json.load(handle)
-        if result["summary"]["runs"] != runs or result["episodes"][0]["seed"] != 1000:
-            raise SystemExit(f"{args.from_json} is not the output of that command")
-        s = result["summary"]
-        out(f"| `{command(config, runs, 1000)}` (its `--json` output) | {s['balanced']}/"
-            f"{s['runs']} | {s['median_steps']:g} | {s['label_truthfulness']:.2f} | "
-            f"{result['episodes'][0]['mss_states']} | {s['wall_s']:.0f} |\n")
-    else:
-        result = run_many(config, runs, seed=1000)
-        s = result["summary"]
-        out(f"| `{command(config, runs, 1000)}` | {s['balanced']}/{s['runs']} | "
-            f"{s['median_steps']:g} | {s['label_truthfulness']:.2f} | "
-            f"{result['episodes'][0]['mss_states']} | {s['wall_s']:.0f} |\n")
-    episodes = result["episodes"]
-    fell = [(e["seed"], e["steps"]) for e in episodes if not e["success"]]
-    out(row(BicycleConfig(model="mujoco", steps=steps), runs, 1000, recipe="paper",
-            label="paper's recipe"))
-    out("\nMuJoCo default, per run (median): learning "
-        f"{np.median([e['learn_s'] for e in episodes]):.1f} s, balancing "
-        f"{np.median([e['balance_s'] for e in episodes if e['success']] or [0]):.1f} s for a "
-        "balanced run (wall clock of one worker; the cores were shared with other jobs). "
-        f"Runs that fell (seed, steps): {fell or 'none'}.\n")
-    cross = args.cross_runs
-    out(f"\nOne variant for both models? Each model's default on the other ({cross} runs, "
-        "seeds from 1000; Randløv's own default balanced 100/100 in "
-        "`docs/bicycle_results.md`):\n\n" + HEADER)
-    mujoco, randlov = default_variant("mujoco", steps=steps), default_variant("randlov")
-    out(row(dataclasses.replace(mujoco, model="randlov"), cross, 1000,
-            label="the MuJoCo default on Randløv's equations"))
-    out(row(dataclasses.replace(randlov, model="mujoco", steps=steps), cross, 1000,
-            label="Randløv's default on the MuJoCo bicycle"))
-
-
-def part_ablation(args, out):
-    runs, steps, seed = args.runs or 10, args.steps or 10000, 2000
-    base = default_variant("mujoco", steps=steps)
-    out(f"MuJoCo bicycle, {runs} runs of up to {steps:,} steps each (seeds from {seed}); "
-        "one change to the default per row.\n\n" + HEADER)
-    out(row(base, runs, seed, label="default"))
-    variants = [
-        ("4-D input (θ, ω, θ̇, ω̇)", dict(features=None)),
-        ("no mirror", dict(mirror=False)),
-        ("20 sequences", dict(mss=20)),
-        ("50 sequences", dict(mss=50)),
-        ("depth 1, hold 1", dict(hold=1)),
-        ("depth 1, hold 3", dict(hold=3)),
-        ("depth 2, hold 3", dict(depth=2, hold=3)),
-        ("the paper's look-ahead (depth 2, hold 1)", dict(depth=2, hold=1)),
-        ("γ 10, C 1 (the Randløv default's)", dict(gamma=10.0, C=1.0)),
-    ]
-    for label, change in variants:
-        out(row(dataclasses.replace(base, **change), runs, seed, label=label))
-
-
-def part_recovery(args, out):
-    runs, steps, seed = args.runs or 20, args.steps or 30000, 3000
-    out(f"Runs balanced for {steps:,} steps from an initial tilt ({runs} runs per cell, "
-        f"seeds from {seed}; handlebar and rates start at 0). The discrete steering "
-        "controller (`diva.baselines.discrete_steering`) uses the same 5 actions and "
-        "noise.\n\n| model | initial tilt | DIVA balanced | DIVA median steps | "
-        "steering controller balanced | command |\n|---|---|---|---|---|---|\n")
-    for model in ("mujoco", "randlov"):
-        for tilt in (2.0, 4.0, 6.0):
-            config = default_variant(model, initial_tilt=math.radians(tilt), steps=steps)
-            result = run_many(config, runs, seed=seed)
-            s = result["summary"]
-            held = sum(controller_episode(model, tilt, steps, seed + k) >= steps
-                       for k in range(runs))
-            text = command(config, runs, seed)
-            print(f"{text}: {s['balanced']}/{runs}, controller {held}/{runs}",
-                  file=sys.stderr)
-            out(f"| {model} | {tilt:g}° | {s['balanced']}/{runs} | {s['median_steps']:g} | "
-                f"{held}/{runs} | `{text}` |\n")
-
-
-def controller_episode(model: str, tilt: float, steps: int, seed: int) -> int:
-    """Steps the discrete steering controller keeps the bicycle up from `tilt` degrees."""
-    state = [0.0, math.radians(tilt), 0.0, 0.0]
-    if model == "mujoco":
-        env = tasks.load("bicycle", "balance", {"random": seed, "initial_state": state,
-                                                "time_limit": (steps + 0.5) * 0.01})
-        (episode,) = evaluate(env, lambda _: discrete_steering(
-            env.task.state_vector(env.physics)), episodes=1, seed=seed)
-        return min(episode["steps"], steps)
-    bike = RandlovBicycle(seed=seed)
-    bike.state[:] = state
-    for n in range(steps):
-        bike.act(discrete_steering(bike.state))
-        if bike.fallen():
-            return n + 1
-    return steps
-
-
-def part_diagnosis(args, out):
-    runs, seed = args.runs or 10, 5000
-    out("Why the 4-D utility fails on MuJoCo and the (ω, ω̇) one does not, measured on "
-        f"{runs} learned utilities each (seeds from {seed}), at 200 near-upright states "
-        "(θ, ω ~ U±0.02 rad, rates ~ U±0.1 rad/s). *Leaf spread*: the range of U over the "
-        "five depth-1, hold-5 look-ahead leaves when only some components of the leaves "
-        "vary (the others held at the root's), as a fraction of the full spread. *Best ω̇*: "
-        "the sign of argmax over ω̇ of U(0, ω, 0, ω̇) at ω = +0.02 rad; − (against the lean) "
-        "is what recovers, + keeps falling.\n\n"
-        "| utility input | spread, handlebar terms only | spread, tilt terms only | "
-        "runs whose best ω̇ at ω = +0.02 is − | balanced 5,000 steps |\n"
-        "|---|---|---|---|---|\n")
-    for label, features in (("4-D", None), ("(ω, ω̇)", ("tilt", "tilt_rate"))):
-        config = default_variant("mujoco", features=features, steps=5000)
-        handle, tilt, against = [], [], 0
-        for k in range(runs):
-            learned = learn(config, seed + k)
-            h, t = leaf_spread(learned, np.random.default_rng(seed + k))
-            handle.append(h)
-            tilt.append(t)
-            rates = np.linspace(-0.5, 0.5, 201)
-            probe = np.stack([np.zeros_like(rates), np.full_like(rates, 0.02),
-                              np.zeros_like(rates), rates], axis=1)
-            against += rates[np.argmax(learned.utility.decision_function(probe))] < 0
-        balanced = run_many(config, runs, seed=seed)["summary"]["balanced"]
-        out(f"| {label} | {np.median(handle):.2f} (median; {min(handle):.2f}–"
-            f"{max(handle):.2f}) | {np.median(tilt):.2f} ({min(tilt):.2f}–{max(tilt):.2f}) | "
-            f"{against}/{runs} | {balanced}/{runs} |\n")
-
-
-def leaf_spread(learned, rng, n_states: int = 200) -> tuple[float, float]:
-    env = learned.env
-    sim = MuJoCoSimulator.from_env(env)
-    lookahead = LookAhead(sim, learned.utility, depth=1, hold=5)
-    u = learned.utility.decision_function
-    ratios_h, ratios_t = [], []
-    env.reset()
-    for _ in range(n_states):
-        state = rng.uniform([-0.02, -0.02, -0.1, -0.1], [0.02, 0.02, 0.1, 0.1])
-        env.task.set_state(env.physics, state)
-        leaves = lookahead.leaf_states().copy()
-        full = np.ptp(u(leaves))
-        if full <= 0:
-            continue
-        only_h, only_t = np.repeat(state[None], len(leaves), 0), np.repeat(state[None],
-                                                                            len(leaves), 0)
-        only_h[:, [0, 2]] = leaves[:, [0, 2]]
-        only_t[:, [1, 3]] = leaves[:, [1, 3]]
-        ratios_h.append(np.ptp(u(only_h)) / full)
-        ratios_t.append(np.ptp(u(only_t)) / full)
-    return float(np.median(ratios_h)), float(np.median(ratios_t))
 
 
 def part_model_free(args, out):
@@ -332,135 +170,6 @@ MODEL_FREE_ROWS = {
               transitions=15000, q_ranker="fast")),
     ],
 }
-
-
-# The default (hold 5) on the same seeds, as its own pages measured them: seeds
-# 1000-1019 of docs/bicycle_default.md's 100 runs (the one fall there is seed 1089) and
-# the MuJoCo rows of docs/bicycle_recovery.md.
-DEFAULT_HOLD_COUNTS = {0.0: ("20/20", "docs/bicycle_default.md"),
-                       2.0: ("11/20", "docs/bicycle_recovery.md"),
-                       4.0: ("4/20", "docs/bicycle_recovery.md"),
-                       6.0: ("2/20", "docs/bicycle_recovery.md")}
-
-
-def part_hold(args, out):
-    """Issue 27's cheaper look-ahead: the MuJoCo default with each action held 3 control
-    steps (75 physics steps per decision instead of 125) against the default's balance
-    and recovery counts on the same seeds."""
-    runs, steps = args.runs or 20, args.steps or 30000
-    files = args.from_json.split(",") if args.from_json else [None] * 4
-    if len(files) != 4:
-        raise SystemExit("hold: --from-json takes 4 files (upright, 2°, 4°, 6°)")
-    out("The MuJoCo default with a 3-step hold (`--hold 3`) on the default's own seed "
-        f"blocks ({runs} runs per row, {steps:,} steps): upright from seed 1000, each "
-        "initial tilt from seed 3000. The default's counts on the same seeds come from "
-        "the page named beside them; wall s is the row's wall clock (the files were made "
-        "with `--jobs 1`, one worker; the results do not depend on the workers).\n\n"
-        "| start | hold 3 balanced | hold 3 median steps | wall s | command | default "
-        "(hold 5) balanced |\n|---|---|---|---|---|---|\n")
-    kept = against_default(out, runs, steps, files, {"hold": 3})
-    out(f"\nHold 3 keeps the default's count in {sum(kept)} of {len(kept)} rows"
-        + ("; it is adopted only where it keeps all of them.\n" if not all(kept) else ".\n"))
-
-
-def against_default(out, runs: int, steps: int, files: list, change: dict) -> list[bool]:
-    """The rows of a cheaper MuJoCo default (`change` to `default_variant("mujoco")`) from
-    upright and each initial tilt, each with the default's count on the same seeds;
-    returns, per row, whether the count is kept."""
-    kept = []
-    for tilt, path in zip((0.0, 2.0, 4.0, 6.0), files, strict=True):
-        seed = 1000 if tilt == 0.0 else 3000
-        config = default_variant("mujoco", initial_tilt=math.radians(tilt), steps=steps,
-                                 **change)
-        text = command(config, runs, seed)
-        if path is None:
-            result = run_many(config, runs, seed=seed)
-        else:
-            with open(path) as handle:
-                result = json.load(handle)
-            if (result["summary"]["runs"] != runs or result["episodes"][0]["seed"] != seed
-                    or any(result["config"][k] != v for k, v in change.items())
-                    or not math.isclose(result["config"]["initial_tilt"],
-                                        math.radians(tilt))):
-                raise SystemExit(f"{os.path.basename(path)} is not the output of `{text}`")
-        s = result["summary"]
-        count, page = DEFAULT_HOLD_COUNTS[tilt]
-        kept.append(s["balanced"] >= int(count.split("/")[0]))
-        out(f"| {'upright' if tilt == 0 else f'{tilt:g}°'} | {s['balanced']}/{runs} | "
-            f"{s['median_steps']:g} | {s['wall_s']:.0f} | `{text}` | {count} ({page}) |\n")
-    return kept
-
-
-def part_timestep(args, out):
-    """Issue 27's cheaper physics: the whole MuJoCo default run (its MSS, utility,
-    look-ahead and episode) at a 5 ms timestep, 2 physics steps per control step instead
-    of 5, against the default's balance and recovery counts on the same seeds."""
-    runs, steps = args.runs or 20, args.steps or 30000
-    files = args.from_json.split(",") if args.from_json else [None] * 4
-    if len(files) != 4:
-        raise SystemExit("timestep: --from-json takes 4 files (upright, 2°, 4°, 6°)")
-    out("The MuJoCo default run entirely at a 5 ms physics timestep (`--timestep 0.005`: "
-        "the MSS, the look-ahead's leaves and the episode; the fidelity of 5 ms is in "
-        f"docs/bicycle_timestep.md) on the default's own seed blocks ({runs} runs per "
-        f"row, {steps:,} steps): upright from seed 1000, each initial tilt from seed "
-        "3000. The default's counts on the same seeds come from the page named beside "
-        "them; wall s is the row's wall clock with 2 workers (not a timing: the cores "
-        "were shared with other jobs; the cost per step of each timestep is in "
-        "docs/PERFORMANCE.md).\n\n"
-        "| start | 5 ms balanced | 5 ms median steps | wall s | command | default (2 ms) "
-        "balanced |\n|---|---|---|---|---|---|\n")
-    kept = against_default(out, runs, steps, files, {"timestep": 0.005})
-    out(f"\nThe 5 ms timestep keeps the default's count in {sum(kept)} of {len(kept)} "
-        "rows.\n")
-
-
-def part_agreement(args, out):
-    """Proposition 2 on near-upright states: how often argmax_a Q_U(s, a) is the model-based
-    look-ahead's choice with the same utility (one learned utility per model and row)."""
-    seeds = range(4000, 4000 + (args.runs or 2))
-    out("Proposition 2, empirically: the fraction of 200 near-upright states (θ, ω ~ "
-        "U±0.02 rad, rates ~ U±0.1 rad/s) where the Qutility's choice equals the model-based "
-        "look-ahead's (the model's default depth and hold, the same utility), and the "
-        f"actions the Qutility picks there; seeds {seeds.start}–{seeds.stop - 1}.\n\n"
-        "| model | Qutility | agreement | actions chosen (nothing, steer L, steer R, lean L, "
-        "lean R) |\n|---|---|---|---|\n")
-    settings = {"randlov": ("the paper's", {}), "mujoco": ("the paper's", {})}
-    best = {"randlov": ("mirrored, held 3, 20,000 pairs (fast)",
-                        dict(q_mirror=True, q_hold=3, pairs=20000, transitions=15000,
-                             q_ranker="fast")),
-            "mujoco": ("on (ω, ω̇), mirrored, held 5 (fast)",
-                       dict(q_mirror=True, q_hold=5, q_features=("tilt", "tilt_rate"),
-                            q_ranker="fast"))}
-    for model in args.models.split(","):
-        for label, change in (settings[model], best[model]):
-            config = default_variant(model, method="diva-mf", **change)
-            agree, counts = [], np.zeros(5, dtype=int)
-            for seed in seeds:
-                a, c = agreement(config, seed)
-                agree.append(a)
-                counts += c
-            each = ", ".join(f"{x:.2f}" for x in agree)
-            out(f"| {model} | {label} | {np.mean(agree):.2f} ({each}) "
-                f"| {', '.join(map(str, counts))} |\n")
-
-
-def agreement(config: BicycleConfig, seed: int, n_states: int = 200):
-    from diva.study.bicycle import fit_qutility
-
-    learned = learn(config, seed)
-    qutility = fit_qutility(config, learned.utility, learned.rng, learned.env, learned.world)
-    rng = np.random.default_rng(seed)
-    states = rng.uniform([-0.02, -0.02, -0.1, -0.1], [0.02, 0.02, 0.1, 0.1], (n_states, 4))
-    if config.model == "mujoco":
-        learned.env.reset()
-        sim = set_state = None  # the look-ahead on the env's own physics
-    else:
-        sim = RandlovBicycle(config.actions, noise=0.0)
-        set_state = sim.set_state
-    same = model_based_agreement(learned.env, qutility, learned.utility, states,
-                                 depth=config.depth, hold=config.hold, simulator=sim,
-                                 set_state=set_state)
-    return same, np.bincount(qutility.best_actions(states), minlength=5)
 
 
 def same_state_rows(steps: int) -> list[tuple[str, BicycleConfig, str]]:
@@ -656,19 +365,16 @@ def part_mf_goal(args, out):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("part", choices=("default", "ablation", "recovery", "diagnosis",
-                                         "model-free", "labels", "class", "data",
-                                         "agreement", "hold", "mf-goal", "timestep"))
+    parser.add_argument("part", choices=("model-free", "labels", "class", "data", "mf-goal"))
     parser.add_argument("--runs", type=int, help="runs per row (default: per part)")
     parser.add_argument("--steps", type=int, help="balance target (default: per part)")
     parser.add_argument("--models", default="randlov,mujoco", help="model-free: models")
     parser.add_argument("--cross-runs", type=int, default=20,
                         help="default: runs of each model's default on the other model")
     parser.add_argument("--from-json", metavar="PATH",
-                        help="default: read the MuJoCo row from the --json output of its "
-                             "`diva bicycle` command instead of rerunning it; hold: 4 "
-                             "such files, comma-separated (upright, 2°, 4°, 6°); "
-                             "mf-goal: one per row, in the page's order")
+                        help="mf-goal: read each row from the --json output of its "
+                             "`diva bicycle` command instead of rerunning it, one file per "
+                             "row in the page's order, comma-separated")
     args = parser.parse_args()
     out = sys.stdout.write
     start = time.perf_counter()

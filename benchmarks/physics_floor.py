@@ -96,7 +96,8 @@ def classes(store: ResultStore):
                 if job.method == "sarsa" and job.sarsa_episodes != FULL.sarsa_episodes:
                     label += f", {job.sarsa_episodes} episodes"
             else:
-                label = f"{job.model}, {job.recipe} recipe, {job.method}"
+                config = job.config()
+                label = f"{config['model']}, {config['recipe']} recipe, {config['method']}"
             yield part, label, job, [row for _, row in members]
 
 
@@ -132,7 +133,8 @@ def main() -> None:
         lines.append(f"| {part} | {label} | {len(rows)} | {wall:.2f} | {physics:.2f} | "
                      f"{wall / physics:.2f} | {'yes' if identical else 'no'} | {stored:.0f} | "
                      f"{cost:.0f} | {floor:.0f} |\n")
-        for group in (parts[part], methods[(part, job.method)]):
+        method = job.config()["method"]  # a bicycle row's method is in its config
+        for group in (parts[part], methods[(part, method)]):
             group[0] += len(rows)
             group[1] += stored
             group[2] += cost

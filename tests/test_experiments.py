@@ -61,7 +61,9 @@ def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_el
                                                       "results.sqlite"]
 
 
-@pytest.mark.parametrize("module", ["bicycle", "bicycle_fidelity", "drex"])
+@pytest.mark.parametrize("module", ["bicycle", "bicycle_default", "bicycle_ablation",
+                                    "bicycle_diagnosis", "bicycle_agreement",
+                                    "bicycle_fidelity", "drex"])
 def test_the_committed_pages_are_rendered_from_the_committed_store(module):
     import importlib
 
@@ -69,7 +71,22 @@ def test_the_committed_pages_are_rendered_from_the_committed_store(module):
 
     chapter = importlib.import_module(f"diva.study.experiments.{module}")
     context = Context(FULL, DOCS, DOCS / "results.sqlite", "diva reproduce")
-    assert chapter.render(context) == (DOCS / chapter.PAGE).read_text()
+    pages = (chapter.render_pages(context) if hasattr(chapter, "render_pages")
+             else {chapter.PAGE: chapter.render(context)})
+    for page, text in pages.items():
+        assert text == (DOCS / page).read_text(), page
+
+
+def test_a_row_another_page_stored_is_the_same_row():
+    # The default's upright runs of 30,000 steps from seed 1000 are the D-REX page's DIVA
+    # runs: one key each, so `diva reproduce` runs them once for both pages.
+    from diva.study.experiments import bicycle_default, drex
+
+    default = {(j.config_hash(), j.seed) for j in bicycle_default.jobs(FULL)}
+    diva = [j for j in drex.bicycle_jobs(drex.FULL) if dict(j.params)["method"] == "diva"]
+    assert len(diva) == 20 and all((j.config_hash(), j.seed) in default for j in diva)
+    others = [j for j in drex.bicycle_jobs(drex.FULL) if dict(j.params)["method"] != "diva"]
+    assert not any((j.config_hash(), j.seed) in default for j in others)
 
 
 def test_drex_defaults_are_the_settings_its_screen_chose():

@@ -8,7 +8,7 @@ from diva import cli
 from diva.study.bicycle import model_free_variant
 from diva.study.experiments import EXPERIMENTS, QUICK
 from diva.study.experiments.bicycle import ROWS as BICYCLE_ROWS
-from diva.study.experiments.bicycle import BicycleJob, bicycle_jobs
+from diva.study.experiments.bicycle import bicycle_job, bicycle_jobs, row_command, row_config
 
 
 def _reproduce(capsys, out, *extra):
@@ -24,6 +24,10 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     first = _reproduce(capsys, out)
     assert first["protocol"] == "quick"
     assert list(first["wall_s"]) == ["fig1", "sweep", "report", "bicycle", "bicycle page",
+                                     "bicycle default", "bicycle default pages",
+                                     "bicycle ablation", "bicycle ablation page",
+                                     "bicycle diagnosis", "bicycle diagnosis page",
+                                     "bicycle agreement", "bicycle agreement page",
                                      "bicycle fidelity", "bicycle fidelity page",
                                      "D-REX comparison", "D-REX page",
                                      "index"]  # every experiment's parts, in order
@@ -48,8 +52,25 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
 
     drex = (out / "drex.md").read_text()
     assert "| 0.01 |" in drex and "| pendulum/swingup |" in drex and "| D-REX |" in drex
-    assert first["files"]["D-REX comparison"]["ran"] == len(EXPERIMENTS["drex"].stored_jobs(
-        QUICK))
+    # A row an earlier experiment stored is not run again (the default's upright run is
+    # D-REX's DIVA run).
+    earlier = {(j.config_hash(), j.seed) for name in ("bicycle", "bicycle-default")
+               for j in EXPERIMENTS[name].stored_jobs(QUICK)}
+    drex_jobs = EXPERIMENTS["drex"].stored_jobs(QUICK)
+    shared = sum((j.config_hash(), j.seed) in earlier for j in drex_jobs)
+    assert shared == 1
+    assert first["files"]["D-REX comparison"]["ran"] == len(drex_jobs) - shared
+    # Every page of the bicycle chapter has its table, one row per row of its experiment.
+    for name in ("bicycle-default", "bicycle-ablation", "bicycle-diagnosis",
+                 "bicycle-agreement"):
+        for page in EXPERIMENTS[name].pages:
+            text = (out / page).read_text()
+            body = [line for line in text.splitlines()
+                    if line.startswith("| ") and not line.startswith(("| command", "| start",
+                                                                      "| model", "| utility"))]
+            assert len(body) >= 2 and f"(experiment `{name}`, quick protocol)" in text, page
+    default = (out / "bicycle_default.md").read_text()
+    assert "| `diva bicycle --model mujoco --steps 200 --runs 1 --seed 1000` | " in default
 
     second = _reproduce(capsys, out)  # everything is in the store now
     assert second["files"]["sweep"]["ran"] == second["files"]["bicycle"]["ran"] == 0
@@ -61,16 +82,20 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
 def test_bicycle_jobs_have_one_key_per_row_and_seed():
     jobs = bicycle_jobs(QUICK)
     assert len({(job.config_hash(), job.seed) for job in jobs}) == len(jobs)
-    paper = BicycleJob("mujoco", "paper", "diva", 0, steps=QUICK.bicycle_steps)
-    assert paper.bicycle_config().steps == QUICK.bicycle_steps
-    assert paper.command(3) == "diva bicycle --model mujoco --recipe paper --steps 200 --runs 3"
-    assert BicycleJob("randlov", "diva", "diva-mf", 0).command(20) == \
+    assert row_config("mujoco", "paper", "diva", QUICK.bicycle_steps).steps == 200
+    assert row_command("mujoco", "paper", "diva", 200, 3) == \
+        "diva bicycle --model mujoco --recipe paper --steps 200 --runs 3"
+    assert row_command("randlov", "diva", "diva-mf", 30000, 20) == \
         "diva bicycle --model randlov --method diva-mf --runs 20"
-    model_free = BicycleJob("randlov", "model-free", "diva-mf", 0)
-    assert model_free.command(20) == "diva bicycle --model randlov --recipe model-free --runs 20"
-    config = model_free.bicycle_config()
+    assert row_command("randlov", "model-free", "diva-mf", 30000, 20) == \
+        "diva bicycle --model randlov --recipe model-free --runs 20"
+    config = row_config("randlov", "model-free", "diva-mf", 30000)
     assert config == model_free_variant("randlov") and config.method == "diva-mf"
     assert config.q_pairs == "same-state" and config.q_ranker == "quadratic"
+    # The recipe's name is in the key, not passed to the run: the run is the config's.
+    job = bicycle_job("randlov", "model-free", "diva-mf", 7)
+    assert job.config()["recipe"] == "model-free" and job.params[job.labels:] == tuple(
+        (k, v) for k, v in job.params if k != "recipe")
 
 
 @pytest.mark.parametrize("case", ["out_is_a_file", "db_not_sqlite", "address_no_ray"])

@@ -5,6 +5,11 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `fig1`: the hill car's fields and decision maps (the paper's Fig. 1);
 - `friction`: the friction sweep and its tables (the paper's Fig. 2);
 - `bicycle`: the bicycle table;
+- `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
+- `bicycle_ablation`: one change to the MuJoCo default per row;
+- `bicycle_diagnosis`: why the 4-D utility fails on MuJoCo (its look-ahead leaves);
+- `bicycle_agreement`: Proposition 2, the Qutility's choice against the look-ahead's;
+- `rows`: the stored rows the experiments share (one run of a study config);
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
 - `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
 - `index`: ``docs/index.md``, every page of the documentation with its question;
@@ -13,15 +18,28 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 """
 
 from diva.errors import InvalidInputError
-from diva.study.experiments import bicycle, bicycle_fidelity, drex, fig1, friction, index
+from diva.study.experiments import (
+    bicycle,
+    bicycle_ablation,
+    bicycle_agreement,
+    bicycle_default,
+    bicycle_diagnosis,
+    bicycle_fidelity,
+    drex,
+    fig1,
+    friction,
+    index,
+)
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
 
 __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", "find"]
 
 # In the order `diva reproduce` runs them.
 EXPERIMENTS: dict[str, Experiment] = {module.EXPERIMENT.name: module.EXPERIMENT
-                                      for module in (fig1, friction, bicycle, bicycle_fidelity,
-                                                     drex, index)}
+                                      for module in (fig1, friction, bicycle, bicycle_default,
+                                                     bicycle_ablation, bicycle_diagnosis,
+                                                     bicycle_agreement, bicycle_fidelity, drex,
+                                                     index)}
 
 
 def find(name: str) -> Experiment:

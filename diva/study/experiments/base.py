@@ -100,6 +100,12 @@ class Experiment:
     pages: tuple[str, ...]  # written, relative to the output folder
     parts: Callable[[Context], list[tuple[str, Callable[[], Any]]]]
     jobs: Callable[[Protocol], list] | None = None  # None: no stored rows
+    page_questions: tuple[str, ...] = ()  # each page's own question, where it has several
+
+    def questions(self) -> list[tuple[str, str]]:
+        """(page, the question it answers) for each of its pages."""
+        return list(zip(self.pages, self.page_questions or (self.question,) * len(self.pages),
+                        strict=True))
 
     def stored_jobs(self, protocol: Protocol) -> list:
         """The experiment's stored rows under `protocol` (none for a page computed

@@ -11,6 +11,7 @@ import statistics
 
 from diva.baselines.drex import NOISE_SCHEDULE
 from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.rows import bicycle_job, row_job
 from diva.study.runs.jobs import StoredJob
 
 SWEEP = "drex"
@@ -62,53 +63,7 @@ def sizes(protocol: Protocol) -> Sizes:
     return FULL if protocol.name == "full" else QUICK
 
 
-# -- the runs (each a stored row, keyed by its whole configuration) ------------------------
-
-def _job(task: str, function: str, config, seed: int) -> StoredJob:
-    fields = {k: v for k, v in dataclasses.asdict(config).items() if k != "seed"}
-    return StoredJob(task, f"{__name__}:{function}", tuple(fields.items()), seed)
-
-
-def _config(cls, fields: dict, **more):
-    # The store's JSON holds tuples as lists.
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()},
-               **more)
-
-
-def hill_car_row(seed: int, **fields) -> dict:
-    """`diva hill-car` of the config `fields`: goals reached, median steps, transitions
-    learned from, D-REX's record."""
-    from diva.study.hill_car import HillCarConfig, run_hill_car
-
-    result = run_hill_car(_config(HillCarConfig, fields, seed=seed))
-    s = result["summary"]
-    reached = round(s["success_rate"] * s["episodes"])
-    return {"steps": int(s["median_steps"] or 0), "success": reached == s["episodes"],
-            "reached": reached, "episodes": s["episodes"], "median_steps": s["median_steps"],
-            "transitions": result["transitions"], "drex": result.get("drex")}
-
-
-def bicycle_run(seed: int, **fields) -> dict:
-    """One `diva bicycle` run of the config `fields`."""
-    from diva.study.bicycle import BicycleConfig, run_once
-
-    out = run_once(_config(BicycleConfig, fields), seed)
-    return {"steps": out["steps"], "success": out["success"],
-            "transitions": out["transitions"], "drex": out.get("drex")}
-
-
-def suite_row(seed: int, **fields) -> dict:
-    """`diva suite` of the config `fields`: the return, goals reached and held,
-    transitions, D-REX's record."""
-    from diva.study.suite import SuiteConfig, suite_run
-
-    result, _ = suite_run(_config(SuiteConfig, fields, seed=seed))
-    s = result["summary"]
-    return {"steps": s["held"], "success": s["held"] == s["episodes"],
-            "episodes": s["episodes"], "mean_return": s["mean_return"],
-            "sd_return": s["sd_return"], "reached": s["reached"], "held": s["held"],
-            "transitions": result.get("transitions", 0), "drex": result.get("drex")}
-
+# -- the runs (each a stored row, keyed by its whole configuration: `row_job`) ----------
 
 def suite_methods(domain: str) -> tuple[str, ...]:
     """The methods of a suite task's row: without a hand controller the demonstrator is
@@ -154,19 +109,19 @@ def suite_config(size: Sizes, domain: str, task: str, method: str):
 
 def hill_car_jobs(size: Sizes) -> list[StoredJob]:
     """One stored row per friction and method."""
-    return [_job("hill_car/reach_top", "hill_car_row", hill_car_config(size, f, m),
+    return [row_job("hill_car/reach_top", "hill_car_row", hill_car_config(size, f, m),
                  HILL_CAR_SEED) for f in size.frictions for m in METHODS]
 
 
 def bicycle_jobs(size: Sizes) -> list[StoredJob]:
     """One stored row per method and run (seed)."""
-    return [_job("bicycle/balance", "bicycle_run", bicycle_config(size, m), BICYCLE_SEED + k)
+    return [bicycle_job(bicycle_config(size, m), BICYCLE_SEED + k)
             for m in METHODS for k in range(size.bicycle_runs)]
 
 
 def suite_jobs(size: Sizes) -> list[StoredJob]:
     """One stored row per suite task and method."""
-    return [_job("suite", "suite_row", suite_config(size, d, t, m), SUITE_SEED)
+    return [row_job("suite", "suite_row", suite_config(size, d, t, m), SUITE_SEED)
             for d, t in size.suite_tasks for m in suite_methods(d)]
 
 
@@ -189,8 +144,9 @@ def selection_configs(size: Sizes) -> tuple[list, list]:
 def selection_jobs(size: Sizes) -> list[StoredJob]:
     """The screen's stored rows (none under the quick protocol)."""
     hill_car, suite = selection_configs(size)
-    return ([_job("hill_car/reach_top", "hill_car_row", c, SELECTION_SEED) for c in hill_car]
-            + [_job("suite", "suite_row", c, SUITE_SELECTION_SEED) for c in suite])
+    return ([row_job("hill_car/reach_top", "hill_car_row", c, SELECTION_SEED)
+             for c in hill_car]
+            + [row_job("suite", "suite_row", c, SUITE_SELECTION_SEED) for c in suite])
 
 
 def jobs(protocol: Protocol) -> list[StoredJob]:

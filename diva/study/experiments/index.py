@@ -17,8 +17,9 @@ def rows() -> list[tuple[str, str, str, str]]:
     pages first (made by ``diva reproduce --experiment NAME``), then the catalogue's."""
     from diva.study.experiments import EXPERIMENTS
 
-    made = [(e.chapter, page, e.question, f"`diva reproduce --experiment {e.name}`")
-            for e in EXPERIMENTS.values() if e.name != "index" for page in e.pages]
+    made = [(e.chapter, page, question, f"`diva reproduce --experiment {e.name}`")
+            for e in EXPERIMENTS.values() if e.name != "index"
+            for page, question in e.questions()]
     made += [(p.chapter, p.name, p.question, f"`{p.command}`" if p.command else "by hand")
              for p in PAGES]
     return made

@@ -58,18 +58,6 @@ PAGES = (
          "each model?", chapter="bicycle"),
     Page("bicycle_results.md", "The paper's recipe and the default variant on both "
          "models, and the data they need", _B + "bicycle_results.py", "bicycle"),
-    Page("bicycle_default.md", "How often does the MuJoCo default balance 30,000 steps "
-         "(100 runs)?", _B + "bicycle_study.py default", "bicycle"),
-    Page("bicycle_ablation.md", "Which part of the MuJoCo default matters?",
-         _B + "bicycle_study.py ablation", "bicycle"),
-    Page("bicycle_recovery.md", "Does the default recover from an initial lean, beside a "
-         "steering controller?", _B + "bicycle_study.py recovery", "bicycle"),
-    Page("bicycle_diagnosis.md", "Why does the 4-D utility fail on MuJoCo where (ω, ω̇) "
-         "does not?", _B + "bicycle_study.py diagnosis", "bicycle"),
-    Page("bicycle_hold.md", "Does a 3-step hold balance as well as the default's 5?",
-         _B + "bicycle_study.py hold", "bicycle"),
-    Page("bicycle_timestep_balance.md", "Does the default balance at a 5 ms physics "
-         "timestep?", _B + "bicycle_study.py timestep", "bicycle"),
     Page("bicycle_timestep.md", "How far does a larger physics timestep move the MuJoCo "
          "bicycle?", _B + "bicycle_timestep.py", "bicycle"),
     Page("bicycle_model.md", "How does the MuJoCo bicycle differ from Randløv's "
@@ -81,9 +69,6 @@ PAGES = (
     # The bicycle, model-free.
     Page("bicycle_model_free.md", "Does model-free DIVA balance the bicycle?",
          _B + "bicycle_study.py model-free", "bicycle, model-free"),
-    Page("bicycle_agreement.md", "How often does the Qutility choose what the look-ahead "
-         "chooses (Proposition 2)?", _B + "bicycle_study.py agreement",
-         "bicycle, model-free"),
     Page("bicycle_class.md", "Which function class should the Qutility have?",
          _B + "bicycle_study.py class", "bicycle, model-free"),
     Page("bicycle_data.md", "Do more pairs make the Qutility balance?",

@@ -70,7 +70,8 @@ class Job:
 @dataclasses.dataclass(frozen=True)
 class StoredJob:
     """Any stored run: ``function(seed=seed, **params)`` keyed by ``{"task": task,
-    **params}`` and the seed. `function` (``"module:name"``, imported in the worker) returns
+    **params}`` and the seed (the first `labels` params name the row in the key without
+    being passed on). `function` (``"module:name"``, imported in the worker) returns
     the run's metrics, JSON-ready, with ``steps`` and ``success`` (the store's columns);
     its path is not in the key, so the function may move. Quacks like `Job` for the store
     and the backends (`method` is the task, `friction` 0)."""
@@ -79,6 +80,7 @@ class StoredJob:
     function: str
     params: tuple[tuple[str, object], ...]
     seed: int = 0
+    labels: int = 0  # the first `labels` params are in the key only, not passed on
 
     @property
     def method(self) -> str:
@@ -101,8 +103,8 @@ class StoredJob:
 
         module, name = self.function.split(":")
         start = time.perf_counter()
-        metrics = getattr(importlib.import_module(module), name)(seed=self.seed,
-                                                                 **dict(self.params))
+        metrics = getattr(importlib.import_module(module), name)(
+            seed=self.seed, **dict(self.params[self.labels:]))
         return {**metrics, "wall_s": time.perf_counter() - start}
 
 

@@ -415,10 +415,11 @@ class ResultStore:
                   int(e["steps"]), int(bool(e["success"]))) for e in episodes])
 
     def job_rows(self, jobs, sweep: str) -> list[dict]:
-        """The stored row of each job of `sweep`, in the jobs' order (without its key);
-        raises `InvalidInputError` if any is missing."""
+        """The stored row of each job, in the jobs' order (without its key), whichever
+        sweep stored it (a key is one run: a page may ask for another page's rows);
+        raises `InvalidInputError`, naming `sweep`, if any is missing."""
         stored = {(row.pop("config_hash"), row["seed"]): row
-                  for row in self.rows(sweep, keys=True)}
+                  for row in self.rows(keys=True)}
         found = [stored.get((job.config_hash(), job.seed)) for job in jobs]
         missing = sum(row is None for row in found)
         if missing:
