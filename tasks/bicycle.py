@@ -333,6 +333,40 @@ class Balance(base.Task):
         return not self.fallen(physics)
 
 
+def rider_state_vector(env) -> np.ndarray:
+    """The balance state (θ, ω, dθ/dt, dω/dt) of a bicycle environment with the rider's
+    displacement and its rate after it (what a model-free Qutility with the rider sees)."""
+    return np.concatenate([env.task.state_vector(env.physics), env.physics.rider_state()])
+
+
+class WithRider:
+    """`sim` (a simulator on the bicycle's `physics`, e.g. `diva.simulator.MuJoCoSimulator`)
+    whose state vector also holds the rider's displacement and rate
+    (`rider_state_vector`)."""
+
+    def __init__(self, sim, physics: Physics):
+        self.sim, self.physics = sim, physics
+
+    def __getattr__(self, name):
+        return getattr(self.sim, name)
+
+    def state_vector(self) -> np.ndarray:
+        """The simulator's state vector, then (d, dd/dt)."""
+        return np.concatenate([self.sim.state_vector(), self.physics.rider_state()])
+
+
+def rider_start(env, reset):
+    """``rng -> None``: `reset(rng)`, then the rider put at ``d ~ U±RIDER_START[0]`` moving at
+    ``U±RIDER_START[1]`` (drawn from the same generator)."""
+    bound = np.array(RIDER_START)
+
+    def start(rng):
+        reset(rng)
+        env.physics.set_rider(*rng.uniform(-bound, bound))
+
+    return start
+
+
 def _tilt(w: float, x: float, y: float, z: float) -> float:
     """The tilt of the frame quaternion (w, x, y, z): -(roll about the frame's x axis),
     from the third row of the rotation matrix."""

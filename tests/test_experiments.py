@@ -61,7 +61,7 @@ def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_el
                                                       "results.sqlite"]
 
 
-@pytest.mark.parametrize("module", ["bicycle", "bicycle_default", "bicycle_ablation",
+@pytest.mark.parametrize("module", ["hill_car", "bicycle", "bicycle_default", "bicycle_ablation",
                                     "bicycle_diagnosis", "bicycle_agreement",
                                     "bicycle_fidelity", "drex"])
 def test_the_committed_pages_are_rendered_from_the_committed_store(module):

@@ -337,7 +337,7 @@ def test_the_quadratic_qutility_reads_a_linear_choice_from_same_state_pairs():
 
 
 def test_the_rider_state_is_the_balance_state_with_the_riders_displacement_and_rate():
-    from diva.study.bicycle import rider_state_vector
+    from diva.tasks.bicycle import rider_state_vector
 
     env = tasks.load("bicycle", "balance", {"random": 0})
     env.reset()
@@ -349,14 +349,8 @@ def test_the_rider_state_is_the_balance_state_with_the_riders_displacement_and_r
 
 
 def test_the_mujoco_qutility_with_the_rider_sees_it_and_is_mirror_symmetric():
-    from diva.study.bicycle import (
-        bicycle_task,
-        fit_qutility,
-        learn,
-        model_free_variant,
-        rider_state_vector,
-    )
-    from diva.tasks.bicycle import RIDER_START
+    from diva.study.bicycle import bicycle_task, fit_qutility, learn, model_free_variant
+    from diva.tasks.bicycle import RIDER_START, rider_state_vector
 
     config = model_free_variant("mujoco", transitions=250, pairs=300, mss=3, steps=20)
     assert config.q_rider

@@ -23,7 +23,8 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     out = tmp_path / "docs"
     first = _reproduce(capsys, out)
     assert first["protocol"] == "quick"
-    assert list(first["wall_s"]) == ["fig1", "sweep", "report", "bicycle", "bicycle page",
+    assert list(first["wall_s"]) == ["fig1", "hill car", "hill car page", "sweep", "report",
+                                     "bicycle", "bicycle page",
                                      "bicycle default", "bicycle default pages",
                                      "bicycle ablation", "bicycle ablation page",
                                      "bicycle diagnosis", "bicycle diagnosis page",
@@ -53,12 +54,13 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     drex = (out / "drex.md").read_text()
     assert "| 0.01 |" in drex and "| pendulum/swingup |" in drex and "| D-REX |" in drex
     # A row an earlier experiment stored is not run again (the default's upright run is
-    # D-REX's DIVA run).
-    earlier = {(j.config_hash(), j.seed) for name in ("bicycle", "bicycle-default")
+    # D-REX's DIVA run on the bicycle, the hill-car page's at friction 0.01 on the hill car).
+    names = list(EXPERIMENTS)
+    earlier = {(j.config_hash(), j.seed) for name in names[:names.index("drex")]
                for j in EXPERIMENTS[name].stored_jobs(QUICK)}
     drex_jobs = EXPERIMENTS["drex"].stored_jobs(QUICK)
     shared = sum((j.config_hash(), j.seed) in earlier for j in drex_jobs)
-    assert shared == 1
+    assert shared == 2  # the hill car's DIVA row at friction 0.01 too
     assert first["files"]["D-REX comparison"]["ran"] == len(drex_jobs) - shared
     # Every page of the bicycle chapter has its table, one row per row of its experiment.
     for name in ("bicycle-default", "bicycle-ablation", "bicycle-diagnosis",

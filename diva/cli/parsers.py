@@ -294,9 +294,13 @@ def build_parser() -> argparse.ArgumentParser:
                     "figure and tables and the oracle's optimality ratios, the bicycle "
                     "table (the paper's recipe, this project's variant, the paper's "
                     "model-free DIVA and this project's model-free variant on both models, "
-                    "20 runs of up to 30,000 steps per row), and the documentation's "
-                    "index; then writes the pages. Runs already in --db are not run again. "
-                    "--quick: the same parts on a few runs (a smoke test, minutes).")
+                    "20 runs of up to 30,000 steps per row), the bicycle chapter's pages "
+                    "(the MuJoCo default, its recovery, cheaper variants and ablation, the "
+                    "4-D utility's diagnosis, Proposition 2), the passive bicycle's "
+                    "fidelity, D-REX beside DIVA, and the documentation's index; then "
+                    "writes the pages. Runs already in --db are not run again, whichever "
+                    "experiment stored them. --quick: the same parts on a few runs (a smoke "
+                    "test, minutes).")
     reproduce.add_argument("--experiment", choices=tuple(EXPERIMENTS),
                            help="run only this experiment and write only its pages "
                                 "(default: all, and the summary page reproduce.md)")

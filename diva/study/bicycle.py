@@ -76,13 +76,15 @@ from diva.tasks.bicycle import (
     MSS_START,
     RIDER_NAMES,
     RIDER_NOISE,
-    RIDER_START,
     RIDER_SYMMETRY,
     SPEED,
     STATE_NAMES,
     SYMMETRY,
+    WithRider,
     action_table,
     check_timestep,
+    rider_start,
+    rider_state_vector,
 )
 from diva.tasks.randlov import DT as RANDLOV_DT
 from diva.tasks.randlov import MAX_NOISE, RandlovBicycle
@@ -498,9 +500,9 @@ class MuJoCoBicycleTask(BicycleTask):
         reset = lambda rng: set_start(env, self.q_start, rng)  # noqa: E731
         terminated = lambda: env.task.fallen(env.physics)  # noqa: E731
         if self.config.q_rider:
-            reset = _rider_start(env, reset)
+            reset = rider_start(env, reset)
         with preserved(self.world) as world:
-            sim = _WithRider(world, env.physics) if self.config.q_rider else world
+            sim = WithRider(world, env.physics) if self.config.q_rider else world
             if model_free.q_pairs == "same-state":
                 return branch_transitions(sim, reset, model_free.transitions // sim.n_actions,
                                           hold=model_free.q_hold, terminated=terminated,
@@ -546,38 +548,6 @@ class MuJoCoBicycleTask(BicycleTask):
                                                seed=self.seed)
         return str(record_bicycle(path, self.env, poses, states, actions,
                                   utility.decision_function, meta))
-
-
-def rider_state_vector(env) -> np.ndarray:
-    """The MuJoCo bicycle's balance state (θ, ω, dθ/dt, dω/dt) with the rider's
-    displacement and its rate after it (what the Qutility sees with ``q_rider``)."""
-    return np.concatenate([env.task.state_vector(env.physics), env.physics.rider_state()])
-
-
-class _WithRider:
-    """`sim` (a `MuJoCoSimulator` on the bicycle) whose state vector also holds the
-    rider's displacement and rate (`rider_state_vector`)."""
-
-    def __init__(self, sim: MuJoCoSimulator, physics):
-        self.sim, self.physics = sim, physics
-
-    def __getattr__(self, name):
-        return getattr(self.sim, name)
-
-    def state_vector(self) -> np.ndarray:
-        return np.concatenate([self.sim.state_vector(), self.physics.rider_state()])
-
-
-def _rider_start(env, reset):
-    """`reset`, then the rider put at ``d ~ U±RIDER_START[0]`` moving at
-    ``U±RIDER_START[1]`` (drawn from the same generator)."""
-    bound = np.array(RIDER_START)
-
-    def start(rng):
-        reset(rng)
-        env.physics.set_rider(*rng.uniform(-bound, bound))
-
-    return start
 
 
 class RandlovTask(BicycleTask):

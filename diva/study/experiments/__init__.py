@@ -3,6 +3,7 @@ question it answers, the pages it writes, its stored rows and the parts that run
 render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` names them).
 
 - `fig1`: the hill car's fields and decision maps (the paper's Fig. 1);
+- `hill_car`: model-based DIVA on the hill car per friction, the default settings;
 - `friction`: the friction sweep and its tables (the paper's Fig. 2);
 - `bicycle`: the bicycle table;
 - `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
@@ -28,6 +29,7 @@ from diva.study.experiments import (
     drex,
     fig1,
     friction,
+    hill_car,
     index,
 )
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
@@ -35,11 +37,10 @@ from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protoc
 __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", "find"]
 
 # In the order `diva reproduce` runs them.
-EXPERIMENTS: dict[str, Experiment] = {module.EXPERIMENT.name: module.EXPERIMENT
-                                      for module in (fig1, friction, bicycle, bicycle_default,
-                                                     bicycle_ablation, bicycle_diagnosis,
-                                                     bicycle_agreement, bicycle_fidelity, drex,
-                                                     index)}
+EXPERIMENTS: dict[str, Experiment] = {
+    module.EXPERIMENT.name: module.EXPERIMENT
+    for module in (fig1, hill_car, friction, bicycle, bicycle_default, bicycle_ablation,
+                   bicycle_diagnosis, bicycle_agreement, bicycle_fidelity, drex, index)}
 
 
 def find(name: str) -> Experiment:
