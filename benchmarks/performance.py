@@ -196,15 +196,15 @@ def kernel_timing(states: int = 6000, pairs: int = 5000) -> dict:
 
 
 def sweep_jobs() -> tuple[list[tuple[str, float]], str, str]:
-    from diva.study.runs.jobs import Job, run_job
+    from diva.study.runs.jobs import sweep_job
 
     rows = []
     for method in ("diva", "diva-mf", "diva-iter", "sarsa"):
         start = time.perf_counter()
-        run_job(Job(method, 0.01, 0))
+        sweep_job(method, 0.01, 0).run()
         rows.append((method, time.perf_counter() - start))
-    iteration = profile_lines(lambda: run_job(Job("diva-iter", 0.01, 0)))
-    sarsa = profile_lines(lambda: run_job(Job("sarsa", 0.01, 0)))
+    iteration = profile_lines(lambda: sweep_job("diva-iter", 0.01, 0).run())
+    sarsa = profile_lines(lambda: sweep_job("sarsa", 0.01, 0).run())
     return rows, iteration, sarsa
 
 

@@ -93,8 +93,9 @@ def classes(store: ResultStore):
             job = next(j for j, _ in members if j.seed == 0)
             if part == "sweep":
                 label = f"{job.method}, friction {job.friction:g}"
-                if job.method == "sarsa" and job.sarsa_episodes != FULL.sarsa_episodes:
-                    label += f", {job.sarsa_episodes} episodes"
+                episodes = job.config().get("episodes")
+                if job.method == "sarsa" and episodes != FULL.sarsa_episodes:
+                    label += f", {episodes} episodes"
             else:
                 config = job.config()
                 label = f"{config['model']}, {config['recipe']} recipe, {config['method']}"

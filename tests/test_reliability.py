@@ -157,11 +157,11 @@ _SLOW_SWEEP = textwrap.dedent("""
     import sys, time
     import diva.study.runs.jobs as jobs
     import diva.study.runs.sweep as sweep
-    def slow(job):
+    def slow(seed, method, friction, **config):
         time.sleep(0.05)
-        return {"steps": 100 + job.seed, "success": True, "transitions": 1, "learn_s": 0.0,
+        return {"steps": 100 + seed, "success": True, "transitions": 1, "learn_s": 0.0,
                 "evaluate_s": 0.0, "wall_s": 0.0}
-    jobs.run_job = slow
+    jobs.sweep_run = slow
     todo = jobs.friction_jobs([0.0, 0.01], ["diva", "sarsa"], 15)
     sweep.run_sweep(todo, db=sys.argv[1], n_jobs=1)
 """)

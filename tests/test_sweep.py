@@ -7,27 +7,32 @@ import pytest
 import diva
 import diva.study.runs.jobs as jobs
 import diva.study.runs.sweep as sweep
-from diva.study.runs.jobs import Job, friction_jobs, parse_frictions, parse_methods
+from diva.study.runs.jobs import friction_jobs, parse_frictions, parse_methods, sweep_job
 from diva.study.runs.report import write_report
 from diva.study.runs.store import ResultStore
 
 
-def fake_run_job(job):
-    """A stand-in run: instant, deterministic, and it counts its calls."""
-    fake_run_job.calls.append(job)
-    if getattr(fake_run_job, "fail_on", None) == job:
+def fake_run(seed, method, friction, **config):
+    """A stand-in run of a sweep job: instant, deterministic, and it counts its calls,
+    each as (method, friction, seed)."""
+    fake_run.calls.append((method, friction, seed))
+    if getattr(fake_run, "fail_on", None) == (method, friction, seed):
         raise RuntimeError("worker died")
-    steps = 100 + int(1000 * job.friction) + job.seed + (50 if job.method == "sarsa" else 0)
+    steps = 100 + int(1000 * friction) + seed + (50 if method == "sarsa" else 0)
     return {"steps": steps, "success": True, "transitions": 999, "learn_s": 0.0,
             "evaluate_s": 0.0, "wall_s": 0.0}
 
 
+def _named(job) -> tuple[str, float, int]:
+    return job.method, job.friction, job.seed
+
+
 @pytest.fixture
 def fake(monkeypatch):
-    fake_run_job.calls = []
-    fake_run_job.fail_on = None
-    monkeypatch.setattr(jobs, "run_job", fake_run_job)
-    return fake_run_job
+    fake_run.calls = []
+    fake_run.fail_on = None
+    monkeypatch.setattr(jobs, "sweep_run", fake_run)
+    return fake_run
 
 
 def test_parse_specs():
@@ -44,20 +49,26 @@ def test_parse_specs():
 
 
 def test_config_hash_separates_configurations_not_seeds():
-    assert Job("diva", 0.01, 0).config_hash() == Job("diva", 0.01, 5).config_hash()
-    assert Job("diva", 0.01, 0).config_hash() != Job("diva", 0.02, 0).config_hash()
-    assert Job("sarsa", 0.01, 0, 100).config_hash() != Job("sarsa", 0.01, 0, 50).config_hash()
+    assert sweep_job("diva", 0.01, 0).config_hash() == sweep_job("diva", 0.01, 5).config_hash()
+    assert sweep_job("diva", 0.01, 0).config_hash() != sweep_job("diva", 0.02, 0).config_hash()
+    assert sweep_job("sarsa", 0.01, 0, 100).config_hash() != \
+        sweep_job("sarsa", 0.01, 0, 50).config_hash()
 
 
 def test_diva_iter_jobs_are_their_own_configuration():
-    iterated = Job("diva-iter", 0.01, 0).config()
+    iterated = sweep_job("diva-iter", 0.01, 0).config()
     assert iterated["iterations"] == jobs.ITERATIONS and iterated["method"] == "diva-iter"
-    plain = Job("diva", 0.01, 0).config()
+    plain = sweep_job("diva", 0.01, 0).config()
     # The rank-iteration fields stay out of plain DIVA's configuration: the hashes of
     # runs stored before rank iteration existed are unchanged.
     assert "iterations" not in plain and "holdout" not in plain
-    assert Job("diva-iter", 0.01, 0).config_hash() != Job("diva", 0.01, 0).config_hash()
-    assert jobs.hill_car_config(Job("diva-iter", 0.01, 7)).method == "diva"
+    assert sweep_job("diva-iter", 0.01, 0).config_hash() != \
+        sweep_job("diva", 0.01, 0).config_hash()
+    assert jobs.hill_car_config("diva-iter", 0.01, 7).method == "diva"
+    # The store's method and friction columns are the sweep's, not in the key.
+    job = sweep_job("diva-iter", 0.01, 7)
+    assert (job.method, job.friction) == ("diva-iter", 0.01)
+    assert "columns" not in job.config() and job.config()["task"] == "hill_car/reach_top"
 
 
 def test_a_diva_iter_job_reports_its_transitions_and_iterations(monkeypatch):
@@ -70,7 +81,7 @@ def test_a_diva_iter_job_reports_its_transitions_and_iterations(monkeypatch):
         return original(**kwargs, iteration_runs=2, holdout=1, mss_length=300, n_pairs=300)
 
     monkeypatch.setattr(hill_car, "HillCarConfig", small)
-    metrics = jobs.run_job(Job("diva-iter", 0.01, 2))
+    metrics = sweep_job("diva-iter", 0.01, 2).run()
     assert [h["iteration"] for h in metrics["iterations"]][:1] == [0]
     assert metrics["transitions"] == metrics["iterations"][-1]["transitions"] > 299
 
@@ -87,7 +98,7 @@ def test_rerun_skips_finished_runs(tmp_path, fake):
 def test_a_crash_mid_sweep_loses_nothing_and_redoes_nothing(tmp_path, fake):
     db = tmp_path / "runs.sqlite"
     jobs = friction_jobs([0.0, 0.01], ["diva"], 4)
-    fake.fail_on = jobs[5]
+    fake.fail_on = _named(jobs[5])
     with pytest.raises(RuntimeError, match="worker died"):
         sweep.run_sweep(jobs, db=db, n_jobs=1)
     store = ResultStore(db)
@@ -97,7 +108,7 @@ def test_a_crash_mid_sweep_loses_nothing_and_redoes_nothing(tmp_path, fake):
     fake.fail_on = None
     fake.calls = []
     sweep.run_sweep(jobs, db=db, n_jobs=1)
-    assert [j for j in fake.calls] == jobs[5:]  # only the missing runs ran
+    assert fake.calls == [_named(j) for j in jobs[5:]]  # only the missing runs ran
     rows = sqlite3.connect(db).execute("SELECT COUNT(*), COUNT(DISTINCT seed) FROM runs")
     assert rows.fetchone() == (8, 4)
 
@@ -105,11 +116,11 @@ def test_a_crash_mid_sweep_loses_nothing_and_redoes_nothing(tmp_path, fake):
 def test_two_stores_on_one_database(tmp_path, fake):
     db = tmp_path / "runs.sqlite"
     a, b = ResultStore(db), ResultStore(db)
-    job = Job("diva", 0.01, 0)
-    metrics = fake_run_job(job)
+    job = sweep_job("diva", 0.01, 0)
+    metrics = fake_run(0, "diva", 0.01)
     a.add("friction", job, metrics, {})
     b.add("friction", job, metrics, {})  # the same run from a second sweep: ignored
-    b.add("friction", Job("diva", 0.01, 1), metrics, {})
+    b.add("friction", sweep_job("diva", 0.01, 1), metrics, {})
     assert len(a.finished()) == 2 and len(b.finished()) == 2
     row = json.loads(a.connection.execute("SELECT config FROM runs").fetchone()[0])
     assert row["method"] == "diva" and row["friction"] == 0.01

@@ -11,10 +11,10 @@ from pathlib import Path
 
 from diva.errors import InvalidInputError
 from diva.study import parallel
-from diva.study.runs.jobs import Job
+from diva.study.runs.jobs import StoredJob
 
 
-def _local(jobs: list[Job], n_jobs: int) -> Iterator[tuple[Job, dict]]:
+def _local(jobs: list[StoredJob], n_jobs: int) -> Iterator[tuple[StoredJob, dict]]:
     from joblib import delayed
 
     def run(job):
@@ -112,7 +112,8 @@ def _run(job) -> dict:
     return job.run()
 
 
-def _ray(jobs: list[Job], address: str | None, n_jobs: int) -> Iterator[tuple[Job, dict]]:
+def _ray(jobs: list[StoredJob], address: str | None,
+         n_jobs: int) -> Iterator[tuple[StoredJob, dict]]:
     try:
         import ray
     except ImportError:

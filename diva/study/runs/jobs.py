@@ -1,11 +1,11 @@
 """The friction sweep's jobs (the paper's Fig. 2): one job is one independent run.
 
-A job is ``(method, friction, seed)``: learn (DIVA: a utility from the one MSS, sampled pairs
-seeded by `seed`; model-free DIVA: plus a Qutility; SARSA: a training budget of episodes)
-and evaluate one episode from the valley start seeded by `seed`. Its configuration is
-hashed (`config_hash`) to key its row in the store. Any object with
-``method/friction/seed/config/config_hash/run()`` is a job: the bicycle table's are in
-`diva.study.experiments.bicycle`, and `StoredJob` stores any function's run by its config.
+A sweep's job is ``(method, friction, seed)`` (`sweep_job`): learn (DIVA: a utility from the
+one MSS, sampled pairs seeded by `seed`; model-free DIVA: plus a Qutility; SARSA: a
+training budget of episodes) and evaluate one episode from the valley start seeded by
+`seed`. Every job is a `StoredJob`: a function's run keyed in the store by the hash of its
+configuration (`config_hash`) and its seed; the experiments' rows are built in
+`diva.study.experiments.rows`.
 """
 
 from __future__ import annotations
@@ -36,65 +36,39 @@ def config_hash(config: dict) -> str:
 
 
 @dataclasses.dataclass(frozen=True)
-class Job:
-    """One run of a sweep."""
-
-    method: str
-    friction: float
-    seed: int
-    sarsa_episodes: int = 100
-
-    def config(self) -> dict:
-        """The full configuration of the run, without its seed."""
-        from diva.baselines import SarsaConfig
-
-        if self.method == "sarsa":
-            params = dataclasses.asdict(SarsaConfig(episodes=self.sarsa_episodes))
-        else:
-            params = stored_fields(hill_car_config(self), HILL_CAR_BORN[self.method])
-            params.pop("seed")
-        # The job's method last: diva-iter runs HillCarConfig's method "diva".
-        return {"task": "hill_car/reach_top", **params, "method": self.method,
-                "friction": self.friction}
-
-    def config_hash(self) -> str:
-        """The store's key, with the seed (`config_hash` of `config`)."""
-        return config_hash(self.config())
-
-    def run(self) -> dict:
-        """Runs the job (`run_job`). Any job with `method`, `friction`, `seed`, `config`,
-        `config_hash` and `run` can go through `run_sweep` and the store."""
-        return run_job(self)
-
-
-@dataclasses.dataclass(frozen=True)
 class StoredJob:
     """Any stored run: ``function(seed=seed, **params)`` keyed by ``{"task": task,
     **params}`` and the seed (the first `labels` params name the row in the key without
     being passed on). `function` (``"module:name"``, imported in the worker) returns
     the run's metrics, JSON-ready, with ``steps`` and ``success`` (the store's columns);
-    its path is not in the key, so the function may move. Quacks like `Job` for the store
-    and the backends (`method` is the task, `friction` 0)."""
+    its path is not in the key, so the function may move. Every job of the store and the
+    backends is one: the friction sweep's (`sweep_job`), the experiments' (their rows)."""
 
     task: str
     function: str
     params: tuple[tuple[str, object], ...]
     seed: int = 0
     labels: int = 0  # the first `labels` params are in the key only, not passed on
+    # The store's ``method`` and ``friction`` columns (not in the key: derived from it);
+    # None: the task, and 0 (no hill car).
+    columns: tuple[str, float] | None = None
 
     @property
     def method(self) -> str:
-        """The store's ``method`` column: the task."""
-        return self.task
+        """The store's ``method`` column: the sweep's method, or the task."""
+        return self.task if self.columns is None else self.columns[0]
 
-    friction = 0.0  # the store's ``friction`` column: no hill car
+    @property
+    def friction(self) -> float:
+        """The store's ``friction`` column: the hill car's friction, or 0."""
+        return 0.0 if self.columns is None else self.columns[1]
 
     def config(self) -> dict:
         """The full configuration of the run, without its seed."""
         return {"task": self.task, **dict(self.params)}
 
     def config_hash(self) -> str:
-        """The store's key, with the seed (as `Job.config_hash`)."""
+        """The store's key, with the seed: `config_hash` of `config`."""
         return config_hash(self.config())
 
     def run(self) -> dict:
@@ -154,7 +128,7 @@ def parse_methods(spec: str) -> list[str]:
 
 
 def friction_jobs(frictions: Iterable[float], methods: Iterable[str], runs: int,
-                  sarsa_episodes: int = 100) -> list[Job]:
+                  sarsa_episodes: int = 100) -> list[StoredJob]:
     """Every (friction, method, seed) job, seeds 0 .. runs - 1; the total is bounded
     (`MAX_JOBS`) before any job is built."""
     runs = check_int("runs", runs, 1, MAX_RUNS)
@@ -164,41 +138,58 @@ def friction_jobs(frictions: Iterable[float], methods: Iterable[str], runs: int,
     if total > MAX_JOBS:
         raise InvalidInputError(f"{len(frictions)} frictions x {len(methods)} methods x {runs} "
                                 f"runs is {total:,} jobs, more than the {MAX_JOBS:,} allowed")
-    return [Job(method, friction, seed, sarsa_episodes)
+    return [sweep_job(method, friction, seed, sarsa_episodes)
             for friction in frictions for method in methods for seed in range(runs)]
 
 
-def hill_car_config(job: Job):
-    """The `HillCarConfig` of a DIVA job (``diva-iter``: model-based DIVA with up to
-    `ITERATIONS` rank policy iterations), one evaluation episode from its seed."""
+def sweep_job(method: str, friction: float, seed: int, sarsa_episodes: int = 100) -> StoredJob:
+    """One run of the friction sweep: `method` (diva, diva-mf, diva-iter, sarsa) at
+    `friction` with `seed` (SARSA(λ) trained `sarsa_episodes` episodes), keyed by
+    ``{"task": "hill_car/reach_top", **its config, "method", "friction"}``."""
+    from diva.baselines import SarsaConfig
+
+    if method == "sarsa":
+        params = dataclasses.asdict(SarsaConfig(episodes=sarsa_episodes))
+    else:
+        params = stored_fields(hill_car_config(method, friction, seed), HILL_CAR_BORN[method])
+        params.pop("seed")
+    # The job's method last: diva-iter runs HillCarConfig's method "diva".
+    params |= {"method": method, "friction": friction}
+    return StoredJob("hill_car/reach_top", f"{__name__}:sweep_run", tuple(params.items()),
+                     seed, columns=(method, friction))
+
+
+def hill_car_config(method: str, friction: float, seed: int):
+    """The `HillCarConfig` of a DIVA run of the sweep (``diva-iter``: model-based DIVA with
+    up to `ITERATIONS` rank policy iterations), one evaluation episode from its seed."""
     from diva.study.hill_car import HillCarConfig
 
-    if job.method == "diva-iter":
-        return HillCarConfig(friction=job.friction, method="diva", iterations=ITERATIONS,
-                             episodes=1, seed=job.seed)
-    return HillCarConfig(friction=job.friction, method=job.method, episodes=1,
-                         seed=job.seed)
+    if method == "diva-iter":
+        return HillCarConfig(friction=friction, method="diva", iterations=ITERATIONS,
+                             episodes=1, seed=seed)
+    return HillCarConfig(friction=friction, method=method, episodes=1, seed=seed)
 
 
-def run_job(job: Job) -> dict:
-    """Runs one job; returns its metrics (JSON-ready)."""
+def sweep_run(seed: int, method: str, friction: float, **config) -> dict:
+    """Runs one run of the sweep (a `sweep_job`'s function; `config` holds the rest of its
+    key: SARSA(λ)'s ``episodes``); returns its metrics (JSON-ready)."""
     from diva import tasks
     from diva.baselines import SarsaConfig, SarsaLambda
     from diva.evaluation import evaluate
     from diva.study.hill_car import run_hill_car
 
     start = time.perf_counter()
-    if job.method == "sarsa":
-        env = tasks.load("hill_car", "reach_top", {"friction": job.friction})
-        learner = SarsaLambda(env, SarsaConfig(episodes=job.sarsa_episodes), seed=job.seed)
+    if method == "sarsa":
+        env = tasks.load("hill_car", "reach_top", {"friction": friction})
+        learner = SarsaLambda(env, SarsaConfig(episodes=config["episodes"]), seed=seed)
         learner.train()
         learned = time.perf_counter()
-        (episode,) = evaluate(env, learner.policy, episodes=1, seed=job.seed)
+        (episode,) = evaluate(env, learner.policy, episodes=1, seed=seed)
         metrics = {"steps": episode["steps"], "success": episode["success"],
                    "transitions": learner.transitions,
                    "learning_curve": learner.learning_curve}
     else:
-        result = run_hill_car(hill_car_config(job))
+        result = run_hill_car(hill_car_config(method, friction, seed))
         learned = start + result["timings"]["learn_s"]
         (episode,) = result["episodes"]
         metrics = {"steps": episode["steps"], "success": episode["success"],

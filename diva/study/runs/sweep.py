@@ -19,7 +19,7 @@ import numpy as np
 
 from diva.errors import InvalidInputError
 from diva.study.runs.backends import _local, _ray, check_reachable
-from diva.study.runs.jobs import Job
+from diva.study.runs.jobs import StoredJob
 from diva.study.runs.store import DEFAULT_DB, ResultStore, check_existing_store
 
 
@@ -36,7 +36,7 @@ def _versions() -> dict:
             "python": platform.python_version()}
 
 
-def run_sweep(jobs: list[Job], db: str | Path = DEFAULT_DB, sweep: str = "friction",
+def run_sweep(jobs: list[StoredJob], db: str | Path = DEFAULT_DB, sweep: str = "friction",
               backend: str = "local", address: str | None = None, n_jobs: int = -1,
               progress: bool = False, echo=None) -> dict:
     """Runs the jobs not yet in `db` and stores each as it finishes. Returns counts.
