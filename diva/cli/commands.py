@@ -269,9 +269,11 @@ def _list_experiments(args) -> int:
     if args.json:
         print_json({"protocol": protocol.name, "experiments": listed})
         return 0
+    width = max(len(e["name"]) for e in listed)
     for e in listed:
         rows = f"{e['rows']:,} stored rows" if e["rows"] else "no stored rows"
-        print(f"{e['name']:10s} {', '.join(e['pages'])} ({rows})\n{'':10s} {e['question']}")
+        print(f"{e['name']:{width}s} {', '.join(e['pages'])} ({rows})\n{'':{width}s} "
+              f"{e['question']}")
     return 0
 
 
