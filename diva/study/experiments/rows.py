@@ -55,7 +55,7 @@ def hill_car_row(seed: int, **fields) -> dict:
     return {"steps": int(s["median_steps"] or 0), "success": reached == s["episodes"],
             "reached": reached, "episodes": s["episodes"], "median_steps": s["median_steps"],
             "mean_steps": s["mean_steps"],
-            "support_vectors": result.get("utility", {}).get("support_vectors"),
+            "support_vectors": (result.get("utility") or {}).get("support_vectors"),
             "learn_s": result["timings"]["learn_s"],
             "evaluate_s": result["timings"]["evaluate_s"],
             "transitions": result["transitions"], "drex": result.get("drex")}
