@@ -65,14 +65,6 @@ PAGES = (
     Page("bicycle_search.md", "Which variants were tried on the way to the defaults?",
          chapter="bicycle"),
     # The bicycle, model-free.
-    Page("bicycle_model_free.md", "Does model-free DIVA balance the bicycle?",
-         _B + "bicycle_study.py model-free", "bicycle, model-free"),
-    Page("bicycle_class.md", "Which function class should the Qutility have?",
-         _B + "bicycle_study.py class", "bicycle, model-free"),
-    Page("bicycle_data.md", "Do more pairs make the Qutility balance?",
-         _B + "bicycle_study.py data", "bicycle, model-free"),
-    Page("bicycle_labels.md", "Does the rider's noise in the labels explain the "
-         "Qutility's falls?", _B + "bicycle_study.py labels", "bicycle, model-free"),
     Page("bicycle_signal.md", "How strong is the gain's signal against the rider's "
          "noise?", _B + "bicycle_signal.py", "bicycle, model-free"),
     Page("bicycle_qutility.md", "Where does the Qutility's choice differ from the "
