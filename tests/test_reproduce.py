@@ -28,7 +28,9 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                                      "bicycle default", "bicycle default pages",
                                      "bicycle ablation", "bicycle ablation page",
                                      "bicycle diagnosis", "bicycle diagnosis page",
+                                     "bicycle model-free", "bicycle model-free pages",
                                      "bicycle agreement", "bicycle agreement page",
+                                     "bicycle mf-goal", "bicycle mf-goal page",
                                      "bicycle fidelity", "bicycle fidelity page",
                                      "D-REX comparison", "D-REX page",
                                      "index"]  # every experiment's parts, in order
@@ -64,12 +66,12 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     assert first["files"]["D-REX comparison"]["ran"] == len(drex_jobs) - shared
     # Every page of the bicycle chapter has its table, one row per row of its experiment.
     for name in ("bicycle-default", "bicycle-ablation", "bicycle-diagnosis",
-                 "bicycle-agreement"):
+                 "bicycle-model-free", "bicycle-agreement", "bicycle-mf-goal"):
         for page in EXPERIMENTS[name].pages:
             text = (out / page).read_text()
             body = [line for line in text.splitlines()
-                    if line.startswith("| ") and not line.startswith(("| command", "| start",
-                                                                      "| model", "| utility"))]
+                    if line.startswith("| ") and not line.startswith(
+                        ("| command", "| start", "| model", "| utility", "| row", "| reset"))]
             assert len(body) >= 2 and f"(experiment `{name}`, quick protocol)" in text, page
     default = (out / "bicycle_default.md").read_text()
     assert "| `diva bicycle --model mujoco --steps 200 --runs 1 --seed 1000` | " in default

@@ -11,6 +11,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle_diagnosis`: why the 4-D utility fails on MuJoCo (its look-ahead leaves);
 - `bicycle_model_free`: model-free DIVA's screens (labels, function class, data);
 - `bicycle_agreement`: Proposition 2, the Qutility's choice against the look-ahead's;
+- `bicycle_mf_goal`: model-free DIVA from same-state pairs at the goal's length;
 - `rows`: the stored rows the experiments share (one run of a study config);
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
 - `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
@@ -27,6 +28,7 @@ from diva.study.experiments import (
     bicycle_default,
     bicycle_diagnosis,
     bicycle_fidelity,
+    bicycle_mf_goal,
     bicycle_model_free,
     drex,
     fig1,
@@ -42,8 +44,8 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
     for module in (fig1, hill_car, friction, bicycle, bicycle_default, bicycle_ablation,
-                   bicycle_diagnosis, bicycle_model_free, bicycle_agreement, bicycle_fidelity,
-                   drex, index)}
+                   bicycle_diagnosis, bicycle_model_free, bicycle_agreement, bicycle_mf_goal,
+                   bicycle_fidelity, drex, index)}
 
 
 def find(name: str) -> Experiment:

@@ -71,8 +71,6 @@ PAGES = (
          "model-based one?", _B + "bicycle_qutility.py", "bicycle, model-free"),
     Page("bicycle_same_state.md", "Do same-state pairs teach the Qutility the look-ahead's "
          "choice?", _B + "bicycle_same_state.py", "bicycle, model-free"),
-    Page("bicycle_mf_goal.md", "Which model-free recipe balances 19-20 of 20 on each "
-         "model?", _B + "bicycle_study.py mf-goal", "bicycle, model-free"),
     # The suite.
     Page("suite.md", "What does DIVA do on dm_control suite tasks?", chapter="suite"),
     Page("suite_tasks.md", "How does the suite default score on ten suite tasks, beside "
