@@ -111,3 +111,17 @@ class Experiment:
         """The experiment's stored rows under `protocol` (none for a page computed
         afresh)."""
         return [] if self.jobs is None else self.jobs(protocol)
+
+
+def stored_parts(run: str, write: str, sweep: str, jobs: Callable[[Protocol], list],
+                 pages: Callable[[Context], dict[str, str]]
+                 ) -> Callable[[Context], list[tuple[str, Callable[[], Any]]]]:
+    """The parts of an experiment whose pages are rendered from its stored rows: part
+    `run` runs the `jobs` the store lacks under `sweep`, part `write` writes each of the
+    `pages` (page: text) rendered from the store."""
+    def parts(context: Context) -> list[tuple[str, Callable[[], Any]]]:
+        return [(run, lambda: context.run(jobs(context.protocol), sweep)),
+                (write, lambda: [path for page, text in pages(context).items()
+                                 for path in context.write(page, text)])]
+
+    return parts

@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 
 from diva.study.experiments import rows
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.runs.jobs import StoredJob
 
 SWEEP = "bicycle"  # the store's sweep name of the table's rows
@@ -81,12 +81,8 @@ def render(context: Context) -> str:
                             protocol.bicycle_steps))
 
 
-def _parts(context: Context):
-    jobs = bicycle_jobs(context.protocol)
-    return [("bicycle", lambda: context.run(jobs, SWEEP)),
-            ("bicycle page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("bicycle", "bicycle page", SWEEP, bicycle_jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment(
     "bicycle", "bicycle", "Do the paper's recipes and this project's variants balance the "
     "bicycle for 30,000 steps, model-based and model-free, on both models?", (PAGE,),

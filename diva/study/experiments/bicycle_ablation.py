@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.bicycle_default import HEADER, RUN_S, head, stored_metrics, table_line
 from diva.study.experiments.rows import bicycle_job
 
@@ -78,10 +78,7 @@ def render_pages(context: Context) -> dict[str, str]:
     return {PAGE: render(context)}
 
 
-def _parts(context: Context):
-    return [("bicycle ablation", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle ablation page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("bicycle ablation", "bicycle ablation page", SWEEP, jobs,
+                      render_pages)
 EXPERIMENT = Experiment("bicycle-ablation", "bicycle",
                         "Which part of the MuJoCo default matters?", (PAGE,), _parts, jobs)

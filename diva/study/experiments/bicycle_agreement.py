@@ -8,7 +8,7 @@ import dataclasses
 
 import numpy as np
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.bicycle_default import head
 from diva.study.experiments.bicycle_diagnosis import NEAR_UPRIGHT
 from diva.study.experiments.rows import row_job, stored_config
@@ -115,11 +115,8 @@ def render(context: Context) -> str:
             "lean L, lean R) |\n|---|---|---|---|\n" + "".join(lines))
 
 
-def _parts(context: Context):
-    return [("bicycle agreement", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle agreement page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("bicycle agreement", "bicycle agreement page", SWEEP, jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment("bicycle-agreement", "bicycle, model-free", "How often does the "
                         "Qutility choose what the look-ahead chooses (Proposition 2)?",
                         (PAGE,), _parts, jobs)

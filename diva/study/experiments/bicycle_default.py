@@ -11,7 +11,7 @@ import dataclasses
 import math
 import statistics
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.rows import bicycle_job, steering_job
 
 SWEEP = "bicycle-default"
@@ -253,13 +253,8 @@ def render_pages(context: Context) -> dict[str, str]:
     return {page: render(context) for page, render in zip(PAGES, renders, strict=True)}
 
 
-def _parts(context: Context):
-    return [("bicycle default", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle default pages", lambda: [
-                path for page, text in render_pages(context).items()
-                for path in context.write(page, text)])]
-
-
+_parts = stored_parts("bicycle default", "bicycle default pages", SWEEP, jobs,
+                      render_pages)
 EXPERIMENT = Experiment(
     "bicycle-default", "bicycle", "How often does the MuJoCo default balance 30,000 steps "
     "from upright and from a tilt, and do a 3-step hold or a 5 ms timestep keep its "

@@ -10,7 +10,7 @@ import statistics
 
 import numpy as np
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.bicycle_default import head
 from diva.study.experiments.rows import bicycle_job, row_job, stored_config
 from diva.study.runs.jobs import StoredJob
@@ -140,10 +140,7 @@ def render(context: Context) -> str:
             f"{size.steps:,} steps |\n|---|---|---|---|---|\n" + "".join(lines))
 
 
-def _parts(context: Context):
-    return [("bicycle diagnosis", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle diagnosis page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("bicycle diagnosis", "bicycle diagnosis page", SWEEP, jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment("bicycle-diagnosis", "bicycle", "Why does the 4-D utility fail on "
                         "MuJoCo where (ω, ω̇) does not?", (PAGE,), _parts, jobs)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.runs.jobs import StoredJob
 
 SWEEP = "bicycle-fidelity"
@@ -73,11 +73,8 @@ def render(context: Context) -> str:
         "end (rad) | tilt sign changes |\n|---|---|---|---|---|---|\n" + "".join(lines))
 
 
-def _parts(context: Context):
-    return [("bicycle fidelity", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle fidelity page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("bicycle fidelity", "bicycle fidelity page", SWEEP, jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment(
     "bicycle-fidelity", "bicycle", "Is the passive MuJoCo bicycle self-stable where the "
     "Whipple bicycle is?", (PAGE,), _parts, jobs)

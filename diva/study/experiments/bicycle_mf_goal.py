@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import statistics
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.bicycle_default import RUN_S, head, stored_metrics
 from diva.study.experiments.rows import bicycle_job, row_job
 from diva.study.runs.jobs import StoredJob
@@ -233,10 +233,7 @@ def render(context: Context) -> str:
         + "\nThe reading of these tables is in docs/bicycle.md (same-state pairs).\n")
 
 
-def _parts(context: Context):
-    return [("bicycle mf-goal", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle mf-goal page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("bicycle mf-goal", "bicycle mf-goal page", SWEEP, jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment("bicycle-mf-goal", "bicycle, model-free", "Which model-free recipe "
                         "balances 19-20 of 20 on each model?", (PAGE,), _parts, jobs)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.bicycle_default import HEADER, RUN_S, head, stored_metrics, table_line
 from diva.study.experiments.rows import bicycle_job
 
@@ -160,13 +160,8 @@ def render_pages(context: Context) -> dict[str, str]:
     return pages
 
 
-def _parts(context: Context):
-    return [("bicycle model-free", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("bicycle model-free pages", lambda: [
-                path for page, text in render_pages(context).items()
-                for path in context.write(page, text)])]
-
-
+_parts = stored_parts("bicycle model-free", "bicycle model-free pages", SWEEP, jobs,
+                      render_pages)
 EXPERIMENT = Experiment(
     "bicycle-model-free", "bicycle, model-free", "Does model-free DIVA balance the bicycle, "
     "and is it the labels, the function class or the data that it lacks?", PAGES, _parts,

@@ -10,7 +10,7 @@ import dataclasses
 import statistics
 
 from diva.baselines.drex import NOISE_SCHEDULE
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.rows import bicycle_job, row_job
 from diva.study.runs.jobs import StoredJob
 
@@ -405,11 +405,8 @@ def render(context: Context) -> str:
         + verdict + selection + hill_text + bike_text + suite_text)
 
 
-def _parts(context: Context):
-    return [("D-REX comparison", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("D-REX page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("D-REX comparison", "D-REX page", SWEEP, jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment(
     "drex", "baselines", "How does DIVA compare with D-REX, which ranks a demonstrator's "
     "noisy clone?", (PAGE,), _parts, jobs)

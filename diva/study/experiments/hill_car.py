@@ -4,7 +4,7 @@ from the paper's MSS, the greedy depth-1 policy, 20 seeded valley starts)."""
 
 from __future__ import annotations
 
-from diva.study.experiments.base import Context, Experiment, Protocol
+from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.rows import row_job
 from diva.study.runs.jobs import StoredJob
 
@@ -56,10 +56,7 @@ def render(context: Context) -> str:
             "learn s | evaluate s |\n|---|---|---|---|---|---|---|\n" + "".join(lines))
 
 
-def _parts(context: Context):
-    return [("hill car", lambda: context.run(jobs(context.protocol), SWEEP)),
-            ("hill car page", lambda: context.write(PAGE, render(context)))]
-
-
+_parts = stored_parts("hill car", "hill car page", SWEEP, jobs,
+                      lambda context: {PAGE: render(context)})
 EXPERIMENT = Experiment("hill-car", "hill car", "How often does model-based DIVA reach the "
                         "top, per friction?", (PAGE,), _parts, jobs)
