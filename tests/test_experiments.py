@@ -62,7 +62,8 @@ def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_el
 
 
 @pytest.mark.parametrize("module", ["hill_car", "bicycle", "bicycle_default", "bicycle_ablation",
-                                    "bicycle_diagnosis", "bicycle_signal", "bicycle_model_free",
+                                    "bicycle_diagnosis", "bicycle_qutility", "bicycle_signal",
+                                    "bicycle_model_free",
                                     "bicycle_agreement", "bicycle_mf_goal",
                                     "bicycle_fidelity", "drex"])
 def test_the_committed_pages_are_rendered_from_the_committed_store(module):

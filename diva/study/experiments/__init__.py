@@ -9,6 +9,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
 - `bicycle_ablation`: one change to the MuJoCo default per row;
 - `bicycle_diagnosis`: why the 4-D utility fails on MuJoCo (its look-ahead leaves);
+- `bicycle_qutility`: the Qutility's choices against the look-ahead's (Randløv);
 - `bicycle_signal`: the utility gain's signal against the rider's noise;
 - `bicycle_model_free`: model-free DIVA's screens (labels, function class, data);
 - `bicycle_agreement`: Proposition 2, the Qutility's choice against the look-ahead's;
@@ -31,6 +32,7 @@ from diva.study.experiments import (
     bicycle_fidelity,
     bicycle_mf_goal,
     bicycle_model_free,
+    bicycle_qutility,
     bicycle_signal,
     drex,
     fig1,
@@ -46,8 +48,8 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
     for module in (fig1, hill_car, friction, bicycle, bicycle_default, bicycle_ablation,
-                   bicycle_diagnosis, bicycle_signal, bicycle_model_free, bicycle_agreement,
-                   bicycle_mf_goal, bicycle_fidelity, drex, index)}
+                   bicycle_diagnosis, bicycle_qutility, bicycle_signal, bicycle_model_free,
+                   bicycle_agreement, bicycle_mf_goal, bicycle_fidelity, drex, index)}
 
 
 def find(name: str) -> Experiment:

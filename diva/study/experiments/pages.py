@@ -65,8 +65,6 @@ PAGES = (
     Page("bicycle_search.md", "Which variants were tried on the way to the defaults?",
          chapter="bicycle"),
     # The bicycle, model-free.
-    Page("bicycle_qutility.md", "Where does the Qutility's choice differ from the "
-         "model-based one?", _B + "bicycle_qutility.py", "bicycle, model-free"),
     Page("bicycle_same_state.md", "Do same-state pairs teach the Qutility the look-ahead's "
          "choice?", _B + "bicycle_same_state.py", "bicycle, model-free"),
     # The suite.
