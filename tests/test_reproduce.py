@@ -72,10 +72,9 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                  "bicycle-mf-goal"):
         for page in EXPERIMENTS[name].pages:
             text = (out / page).read_text()
-            body = [line for line in text.splitlines()
-                    if line.startswith("| ") and not line.startswith(
-                        ("| command", "| start", "| model", "| utility", "| row", "| reset",
-                         "| policy"))]
+            lines = text.splitlines()
+            heads = {lines[k - 1] for k, line in enumerate(lines) if line.startswith("|---")}
+            body = [line for line in lines if line.startswith("| ") and line not in heads]
             assert len(body) >= 2 and f"(experiment `{name}`, quick protocol)" in text, page
     default = (out / "bicycle_default.md").read_text()
     assert "| `diva bicycle --model mujoco --steps 200 --runs 1 --seed 1000` | " in default
