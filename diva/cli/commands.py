@@ -249,11 +249,12 @@ def reproduce(args) -> int:
     if args.json:
         print_json(result)
     else:
+        width = max(len(name) for name in [*result["wall_s"], "total"])
         for name, seconds in result["wall_s"].items():
-            print(f"{name:12s} {seconds:7.0f} s")
+            print(f"{name:{width}s} {seconds:7.0f} s")
         where = (f"summary: {result['files']['summary']}" if "summary" in result["files"]
                  else f"experiment {args.experiment}")
-        print(f"{'total':12s} {result['total_s']:7.0f} s; pages in {args.out} ({where})")
+        print(f"{'total':{width}s} {result['total_s']:7.0f} s; pages in {args.out} ({where})")
     return 0
 
 
