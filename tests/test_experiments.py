@@ -61,11 +61,17 @@ def test_one_experiment_renders_its_page_from_the_committed_store_and_nothing_el
                                                       "results.sqlite"]
 
 
-@pytest.mark.parametrize("module", ["hill_car", "bicycle", "bicycle_default", "bicycle_ablation",
-                                    "bicycle_diagnosis", "bicycle_qutility", "bicycle_signal",
-                                    "bicycle_model_free",
-                                    "bicycle_agreement", "bicycle_mf_goal",
-                                    "bicycle_fidelity", "drex"])
+# Every experiment whose pages are rendered from stored rows (the friction sweep's are
+# figures, tested by the quick reproduction), by its module.
+STORED = [name.replace("-", "_") for name, e in EXPERIMENTS.items()
+          if e.jobs is not None and name != "friction"]
+
+
+def test_every_stored_row_experiment_is_checked_against_its_committed_pages():
+    assert len(STORED) == 13 and {"bicycle_default", "drex", "hill_car_ranker"} <= set(STORED)
+
+
+@pytest.mark.parametrize("module", STORED)
 def test_the_committed_pages_are_rendered_from_the_committed_store(module):
     import importlib
 

@@ -4,6 +4,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 
 - `fig1`: the hill car's fields and decision maps (the paper's Fig. 1);
 - `hill_car`: model-based DIVA on the hill car per friction, the default settings;
+- `hill_car_ranker`: the hill car's ranker settings (constraints, γ, C) measured;
 - `friction`: the friction sweep and its tables (the paper's Fig. 2);
 - `bicycle`: the bicycle table;
 - `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
@@ -38,6 +39,7 @@ from diva.study.experiments import (
     fig1,
     friction,
     hill_car,
+    hill_car_ranker,
     index,
 )
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
@@ -47,9 +49,10 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 # In the order `diva reproduce` runs them.
 EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
-    for module in (fig1, hill_car, friction, bicycle, bicycle_default, bicycle_ablation,
-                   bicycle_diagnosis, bicycle_qutility, bicycle_signal, bicycle_model_free,
-                   bicycle_agreement, bicycle_mf_goal, bicycle_fidelity, drex, index)}
+    for module in (fig1, hill_car, hill_car_ranker, friction, bicycle, bicycle_default,
+                   bicycle_ablation, bicycle_diagnosis, bicycle_qutility, bicycle_signal,
+                   bicycle_model_free, bicycle_agreement, bicycle_mf_goal, bicycle_fidelity,
+                   drex, index)}
 
 
 def find(name: str) -> Experiment:

@@ -32,8 +32,6 @@ PAGES = (
     # The hill car.
     Page("hill_car.md", "What does model-based DIVA do on the hill car, and with which "
          "ranker?", chapter="hill car"),
-    Page("hill_car_ranker.md", "Which ranker settings (γ, C, pairs) drive the hill car "
-         "best?", _B + "hill_car_ranker.py", "hill car"),
     Page("hill_car_calibration.md", "Does the MuJoCo hill car match the mountain car's "
          "equations?", _B + "hill_car_calibration.py", "hill car"),
     Page("oracle.md", "How many steps does the optimal policy need, per friction?",
