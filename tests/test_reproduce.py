@@ -24,7 +24,8 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     first = _reproduce(capsys, out)
     assert first["protocol"] == "quick"
     assert list(first["wall_s"]) == ["fig1", "hill car", "hill car page", "hill car ranker",
-                                     "hill car ranker page", "sweep", "report",
+                                     "hill car ranker page", "oracle", "oracle page",
+                                     "sweep", "report",
                                      "bicycle", "bicycle page",
                                      "bicycle default", "bicycle default pages",
                                      "bicycle ablation", "bicycle ablation page",

@@ -5,6 +5,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `fig1`: the hill car's fields and decision maps (the paper's Fig. 1);
 - `hill_car`: model-based DIVA on the hill car per friction, the default settings;
 - `hill_car_ranker`: the hill car's ranker settings (constraints, γ, C) measured;
+- `oracle`: the hill car's optimal-control oracle, its convergence and what it measures;
 - `friction`: the friction sweep and its tables (the paper's Fig. 2);
 - `bicycle`: the bicycle table;
 - `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
@@ -41,6 +42,7 @@ from diva.study.experiments import (
     hill_car,
     hill_car_ranker,
     index,
+    oracle,
 )
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
 
@@ -49,7 +51,7 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 # In the order `diva reproduce` runs them.
 EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
-    for module in (fig1, hill_car, hill_car_ranker, friction, bicycle, bicycle_default,
+    for module in (fig1, hill_car, hill_car_ranker, oracle, friction, bicycle, bicycle_default,
                    bicycle_ablation, bicycle_diagnosis, bicycle_qutility, bicycle_signal,
                    bicycle_model_free, bicycle_agreement, bicycle_mf_goal, bicycle_fidelity,
                    drex, index)}

@@ -34,8 +34,6 @@ PAGES = (
          "ranker?", chapter="hill car"),
     Page("hill_car_calibration.md", "Does the MuJoCo hill car match the mountain car's "
          "equations?", _B + "hill_car_calibration.py", "hill car"),
-    Page("oracle.md", "How many steps does the optimal policy need, per friction?",
-         _B + "oracle.py", "hill car"),
     Page("friction_sweep.md", "Does the paper's Fig. 2 reproduce: DIVA against SARSA(λ) "
          "over friction?", chapter="hill car"),
     Page("model_free.md", "Does model-free DIVA (the Qutility) match model-based DIVA on "
