@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.bicycle_default import HEADER, RUN_S, head, stored_metrics, table_line
+from diva.study.experiments.bicycle_tables import HEADER, RUN_S, head, stored_metrics, table_line
 from diva.study.experiments.rows import bicycle_job
 
 SWEEP = "bicycle-ablation"
@@ -65,7 +65,7 @@ def render(context: Context) -> str:
     """The page from the stored rows."""
     size = sizes(context.protocol)
     lines = [table_line(label, config, "diva", SEED, size.runs,
-                        stored_metrics(context, config, SEED, size.runs))
+                        stored_metrics(context, config, SEED, size.runs, SWEEP))
              for label, config in configs(size)]
     return (head(context, "ablation", EXPERIMENT.name)
             + f"MuJoCo bicycle, {size.runs} runs of up to {size.steps:,} steps each (seeds "

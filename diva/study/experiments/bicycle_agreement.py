@@ -9,8 +9,8 @@ import dataclasses
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.bicycle_default import head
 from diva.study.experiments.bicycle_diagnosis import NEAR_UPRIGHT
+from diva.study.experiments.bicycle_tables import head
 from diva.study.experiments.rows import row_job, stored_config
 from diva.study.runs.jobs import StoredJob
 

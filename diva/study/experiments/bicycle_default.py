@@ -12,7 +12,19 @@ import math
 import statistics
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.rows import bicycle_job, steering_job
+from diva.study.experiments.bicycle_tables import (
+    HEADER,
+    RUN_S,
+    block,
+    command,
+    count,
+    head,
+    median,
+    run_s,
+    stored_metrics,
+    table_line,
+)
+from diva.study.experiments.rows import steering_job
 
 SWEEP = "bicycle-default"
 PAGES = ("bicycle_default.md", "bicycle_recovery.md", "bicycle_hold.md",
@@ -50,10 +62,6 @@ def default(model: str, size: Sizes, tilt: float = 0.0, **changes):
                            **changes)
 
 
-def _block(config, seed: int, runs: int) -> list:
-    return [bicycle_job(config, seed + k) for k in range(runs)]
-
-
 def upright_rows(size: Sizes) -> list[tuple[str, object, str, int, int]]:
     """The default page's rows: (label, config, recipe, seed, runs)."""
     from diva.study.bicycle import BicycleConfig
@@ -81,78 +89,32 @@ def jobs(protocol: Protocol) -> list:
     """Every stored row of the four pages."""
     size = sizes(protocol)
     out = [job for _, config, _, seed, runs in upright_rows(size)
-           for job in _block(config, seed, runs)]
+           for job in block(config, seed, runs)]
     for model in ("mujoco", "randlov"):
         for tilt in size.tilts:
-            out += _block(default(model, size, tilt), TILT_SEED, size.tilt_runs)
+            out += block(default(model, size, tilt), TILT_SEED, size.tilt_runs)
             out += [steering_job(model, math.radians(tilt), size.steps, TILT_SEED + k)
                     for k in range(size.tilt_runs)]
     for _, change in CHEAPER.values():
         out += [job for _, config, seed in tilt_configs(size, **change)
-                for job in _block(config, seed, size.tilt_runs)]
+                for job in block(config, seed, size.tilt_runs)]
     return out
 
 
 # -- the pages -----------------------------------------------------------------------------
-
-HEADER = ("| command | balanced | median steps | label truthfulness | MSS states (first "
-          "run) | run s |\n|---|---|---|---|---|---|\n")
-RUN_S = ("*run s* is the row's runs' wall clock summed (each run on one worker; the cores "
-         "were shared with other jobs: not a timing)")
-
-
-def stored_metrics(context: Context, config, seed: int, runs: int) -> list[dict]:
-    """The stored metrics of `runs` runs of `config` from `seed`."""
-    return [row["metrics"] for row in context.rows(_block(config, seed, runs), SWEEP)]
-
-
-def _count(rows: list[dict]) -> str:
-    return f"{sum(r['success'] for r in rows)}/{len(rows)}"
-
-
-def _median(rows: list[dict]) -> str:
-    return f"{statistics.median(r['steps'] for r in rows):g}"
-
-
-def _wall(rows: list[dict]) -> str:
-    return f"{sum(r['wall_s'] for r in rows):.0f}"
-
-
-def _command(config, recipe: str, runs: int, seed: int) -> str:
-    from diva.study.bicycle import command_line
-
-    return command_line(config, recipe, runs, seed)
-
-
-def head(context: Context, title: str, experiment: str = "bicycle-default") -> str:
-    """A page's title and its maker."""
-    return (f"# Bicycle: {title}\n\nMade by `{context.command}` (experiment "
-            f"`{experiment}`, {context.protocol.name} protocol) from its stored runs.\n\n")
-
-
-def table_line(label: str, config, recipe: str, seed: int, runs: int,
-               rows: list[dict]) -> str:
-    """A row of a `HEADER` table: the command of `runs` runs of `config` from `seed`
-    (after `label`) and what its stored `rows` measured."""
-    text = _command(config, recipe, runs, seed)
-    name = f"{label}: `{text}`" if label else f"`{text}`"
-    truth = statistics.fmean(m["label_truthfulness"] for m in rows)
-    return (f"| {name} | {_count(rows)} | {_median(rows)} | {truth:.2f} | "
-            f"{rows[0]['mss_states']} | {_wall(rows)} |\n")
-
 
 def render_default(context: Context) -> str:
     """`bicycle_default.md`: the default from upright, the paper's recipe, each model's
     default on the other."""
     size = sizes(context.protocol)
     rows = upright_rows(size)
-    found = [stored_metrics(context, config, seed, runs) for _, config, _, seed, runs in rows]
-
+    found = [stored_metrics(context, config, seed, runs, SWEEP)
+             for _, config, _, seed, runs in rows]
     lines = [table_line(*row, m) for row, m in zip(rows, found, strict=True)]
     episodes = found[0]
     fell = [(m["seed"], m["steps"]) for m in episodes if not m["success"]]
     balanced = [m["balance_s"] for m in episodes if m["success"]]
-    return (head(context, "default")
+    return (head(context, "default", EXPERIMENT.name)
             + f"Runs balanced for {size.steps:,} control steps ({size.runs} runs, seeds "
             f"from {UPRIGHT_SEED}); {RUN_S}.\n\n" + HEADER + "".join(lines[:2])
             + "\nMuJoCo default, per run (median): learning "
@@ -173,14 +135,14 @@ def render_recovery(context: Context) -> str:
     for model in ("mujoco", "randlov"):
         for tilt in size.tilts:
             config = default(model, size, tilt)
-            metrics = stored_metrics(context, config, TILT_SEED, size.tilt_runs)
+            metrics = stored_metrics(context, config, TILT_SEED, size.tilt_runs, SWEEP)
             steering = [row["metrics"] for row in context.rows(
                 [steering_job(model, math.radians(tilt), size.steps, TILT_SEED + k)
                  for k in range(size.tilt_runs)], SWEEP)]
-            lines.append(f"| {model} | {tilt:g}° | {_count(metrics)} | {_median(metrics)} | "
-                         f"{_count(steering)} | "
-                         f"`{_command(config, 'diva', size.tilt_runs, TILT_SEED)}` |\n")
-    return (head(context, "recovery")
+            lines.append(f"| {model} | {tilt:g}° | {count(metrics)} | {median(metrics)} | "
+                         f"{count(steering)} | "
+                         f"`{command(config, 'diva', size.tilt_runs, TILT_SEED)}` |\n")
+    return (head(context, "recovery", EXPERIMENT.name)
             + f"Runs balanced for {size.steps:,} steps from an initial tilt "
             f"({size.tilt_runs} runs per cell, seeds from {TILT_SEED}; handlebar and rates "
             "start at 0). The discrete steering controller "
@@ -198,13 +160,13 @@ def against_default(context: Context, which: str) -> tuple[str, int, int]:
     lines, kept = [], 0
     for (tilt, config, seed), (_, base, _) in zip(tilt_configs(size, **change),
                                                   tilt_configs(size), strict=True):
-        metrics = stored_metrics(context, config, seed, size.tilt_runs)
-        ours = stored_metrics(context, base, seed, size.tilt_runs)
+        metrics = stored_metrics(context, config, seed, size.tilt_runs, SWEEP)
+        ours = stored_metrics(context, base, seed, size.tilt_runs, SWEEP)
         kept += sum(m["success"] for m in metrics) >= sum(m["success"] for m in ours)
         page = "bicycle_default.md" if tilt == 0.0 else "bicycle_recovery.md"
-        lines.append(f"| {'upright' if tilt == 0 else f'{tilt:g}°'} | {_count(metrics)} | "
-                     f"{_median(metrics)} | {_wall(metrics)} | "
-                     f"`{_command(config, 'diva', size.tilt_runs, seed)}` | {_count(ours)} "
+        lines.append(f"| {'upright' if tilt == 0 else f'{tilt:g}°'} | {count(metrics)} | "
+                     f"{median(metrics)} | {run_s(metrics)} | "
+                     f"`{command(config, 'diva', size.tilt_runs, seed)}` | {count(ours)} "
                      f"(docs/{page}) |\n")
     base = "hold 5" if which == "hold" else "2 ms"
     table = (f"| start | {name} balanced | {name} median steps | run s | command | default "
@@ -221,7 +183,7 @@ def _seeds(size: Sizes) -> str:
 def render_hold(context: Context) -> str:
     """`bicycle_hold.md`: the default with each action held 3 control steps."""
     table, kept, total = against_default(context, "hold")
-    return (head(context, "hold")
+    return (head(context, "hold", EXPERIMENT.name)
             + "The MuJoCo default with a 3-step hold (`--hold 3`: 75 physics steps per "
             "decision instead of 125) on the default's own seed blocks "
             + _seeds(sizes(context.protocol)) + ".\n\n" + table
@@ -234,7 +196,7 @@ def render_timestep(context: Context) -> str:
     """`bicycle_timestep_balance.md`: the whole default run at a 5 ms timestep."""
     table, kept, total = against_default(context, "timestep")
     _, hold_kept, _ = against_default(context, "hold")
-    return (head(context, "timestep")
+    return (head(context, "timestep", EXPERIMENT.name)
             + "The MuJoCo default run entirely at a 5 ms physics timestep (`--timestep "
             "0.005`: the MSS, the look-ahead's leaves and the episode, 2 physics steps per "
             "control step instead of 5; the fidelity of 5 ms is in "

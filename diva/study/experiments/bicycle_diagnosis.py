@@ -11,7 +11,7 @@ import statistics
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.bicycle_default import head
+from diva.study.experiments.bicycle_tables import head
 from diva.study.experiments.rows import bicycle_job, row_job, stored_config
 from diva.study.runs.jobs import StoredJob
 

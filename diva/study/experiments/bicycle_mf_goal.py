@@ -10,7 +10,7 @@ import dataclasses
 import statistics
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.bicycle_default import RUN_S, head, stored_metrics
+from diva.study.experiments.bicycle_tables import RUN_S, head, stored_metrics
 from diva.study.experiments.rows import bicycle_job, row_job
 from diva.study.runs.jobs import StoredJob
 
@@ -183,7 +183,7 @@ def _table(context: Context, seed: int, rows, size: Sizes) -> str:
     lines = ["| row | balanced | median steps | fell (seed, steps) | run s | command |\n"
              "|---|---|---|---|---|---|\n"]
     for label, config, recipe in rows:
-        found = stored_metrics(context, config, seed, size.runs)
+        found = stored_metrics(context, config, seed, size.runs, SWEEP)
         fell = ", ".join(f"({m['seed']}, {m['steps']})" for m in found if not m["success"])
         lines.append(f"| {label} | {sum(m['success'] for m in found)}/{size.runs} | "
                      f"{statistics.median(m['steps'] for m in found):g} | {fell or 'none'} "

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.bicycle_default import HEADER, RUN_S, head, stored_metrics, table_line
+from diva.study.experiments.bicycle_tables import HEADER, RUN_S, head, stored_metrics, table_line
 from diva.study.experiments.rows import bicycle_job
 
 SWEEP = "bicycle-model-free"
@@ -153,7 +153,7 @@ def render_pages(context: Context) -> dict[str, str]:
     pages = {}
     for page, rows in page_rows(size).items():
         lines = [table_line(label, config, "diva", SEED, size.runs,
-                            stored_metrics(context, config, SEED, size.runs))
+                            stored_metrics(context, config, SEED, size.runs, SWEEP))
                  for label, config in rows]
         pages[page] = (head(context, titles[page], EXPERIMENT.name) + _intro(page, size)
                        + "\n\n" + HEADER + "".join(lines) + f"\n{READING}\n")

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.bicycle_default import head
+from diva.study.experiments.bicycle_tables import head
 from diva.study.experiments.rows import row_job
 from diva.study.runs.jobs import StoredJob
 
