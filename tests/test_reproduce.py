@@ -29,6 +29,7 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                                      "bicycle", "bicycle page",
                                      "bicycle default", "bicycle default pages",
                                      "bicycle ablation", "bicycle ablation page",
+                                     "bicycle visibility", "bicycle visibility page",
                                      "bicycle diagnosis", "bicycle diagnosis page",
                                      "bicycle qutility", "bicycle qutility page",
                                      "bicycle signal", "bicycle signal page",
@@ -69,7 +70,8 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     assert shared == 2  # the hill car's DIVA row at friction 0.01 too
     assert first["files"]["D-REX comparison"]["ran"] == len(drex_jobs) - shared
     # Every page of the bicycle chapter has its table, one row per row of its experiment.
-    for name in ("bicycle-default", "bicycle-ablation", "bicycle-diagnosis", "bicycle-qutility",
+    for name in ("bicycle-default", "bicycle-ablation", "bicycle-visibility",
+                 "bicycle-diagnosis", "bicycle-qutility",
                  "bicycle-signal", "bicycle-model-free", "bicycle-agreement",
                  "bicycle-mf-goal"):
         for page in EXPERIMENTS[name].pages:

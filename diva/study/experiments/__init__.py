@@ -10,6 +10,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle`: the bicycle table;
 - `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
 - `bicycle_ablation`: one change to the MuJoCo default per row;
+- `bicycle_visibility`: the paper's MSS labels and what the look-ahead sees of them;
 - `bicycle_diagnosis`: why the 4-D utility fails on MuJoCo (its look-ahead leaves);
 - `bicycle_qutility`: the Qutility's choices against the look-ahead's (Randløv);
 - `bicycle_signal`: the utility gain's signal against the rider's noise;
@@ -36,6 +37,7 @@ from diva.study.experiments import (
     bicycle_model_free,
     bicycle_qutility,
     bicycle_signal,
+    bicycle_visibility,
     drex,
     fig1,
     friction,
@@ -52,9 +54,9 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
     for module in (fig1, hill_car, hill_car_ranker, oracle, friction, bicycle, bicycle_default,
-                   bicycle_ablation, bicycle_diagnosis, bicycle_qutility, bicycle_signal,
-                   bicycle_model_free, bicycle_agreement, bicycle_mf_goal, bicycle_fidelity,
-                   drex, index)}
+                   bicycle_ablation, bicycle_visibility, bicycle_diagnosis, bicycle_qutility,
+                   bicycle_signal, bicycle_model_free, bicycle_agreement, bicycle_mf_goal,
+                   bicycle_fidelity, drex, index)}
 
 
 def find(name: str) -> Experiment:

@@ -56,8 +56,6 @@ PAGES = (
          "bicycle?", _B + "bicycle_timestep.py", "bicycle"),
     Page("bicycle_model.md", "How does the MuJoCo bicycle differ from Randløv's "
          "equations?", _B + "bicycle_model.py", "bicycle"),
-    Page("bicycle_visibility.md", "Are the MSS labels true, and does the look-ahead see "
-         "their effect?", _B + "bicycle_visibility.py", "bicycle"),
     Page("bicycle_search.md", "Which variants were tried on the way to the defaults?",
          chapter="bicycle"),
     # The bicycle, model-free.
