@@ -1,11 +1,11 @@
-"""The friction sweep's jobs (the paper's Fig. 2): one job is one independent run.
+"""The store's jobs, each one independent run keyed by its configuration.
 
-A sweep's job is ``(method, friction, seed)`` (`sweep_job`): learn (DIVA: a utility from the
-one MSS, sampled pairs seeded by `seed`; model-free DIVA: plus a Qutility; SARSA: a
-training budget of episodes) and evaluate one episode from the valley start seeded by
-`seed`. Every job is a `StoredJob`: a function's run keyed in the store by the hash of its
-configuration (`config_hash`) and its seed; the experiments' rows are built in
-`diva.study.experiments.rows`.
+Every job is a `StoredJob`: a function's run keyed in the store by the hash of its
+configuration (`config_hash`) and its seed. The friction sweep's (the paper's Fig. 2) is
+``(method, friction, seed)`` (`sweep_job`): learn (DIVA: a utility from the one MSS,
+sampled pairs seeded by `seed`; model-free DIVA: plus a Qutility; SARSA: a training budget
+of episodes) and evaluate one episode from the valley start seeded by `seed`. The
+experiments' rows are built in `diva.study.experiments.rows`.
 """
 
 from __future__ import annotations
