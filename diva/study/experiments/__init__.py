@@ -17,11 +17,12 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle_model_free`: model-free DIVA's screens (labels, function class, data);
 - `bicycle_agreement`: Proposition 2, the Qutility's choice against the look-ahead's;
 - `bicycle_mf_goal`: model-free DIVA from same-state pairs at the goal's length;
-- `rows`: the stored rows the experiments share (one run of a study config);
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
 - `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
 - `index`: ``docs/index.md``, every page of the documentation with its question;
-- `base`: `Experiment`, `Context` and the protocols (`FULL`, `QUICK`);
+- `base`: `Experiment`, `Context`, the protocols (`FULL`, `QUICK`), `stored_parts`;
+- `rows`: the stored rows the experiments share (one run of a study config);
+- `bicycle_tables`: the bicycle pages' head and run table;
 - `pages`: the catalogue of the pages no experiment writes yet.
 """
 
