@@ -34,6 +34,7 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                                      "bicycle qutility", "bicycle qutility page",
                                      "bicycle signal", "bicycle signal page",
                                      "bicycle model-free", "bicycle model-free pages",
+                                     "bicycle same-state", "bicycle same-state page",
                                      "bicycle agreement", "bicycle agreement page",
                                      "bicycle mf-goal", "bicycle mf-goal page",
                                      "bicycle fidelity", "bicycle fidelity page",
@@ -72,7 +73,8 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     # Every page of the bicycle chapter has its table, one row per row of its experiment.
     for name in ("bicycle-default", "bicycle-ablation", "bicycle-visibility",
                  "bicycle-diagnosis", "bicycle-qutility",
-                 "bicycle-signal", "bicycle-model-free", "bicycle-agreement",
+                 "bicycle-signal", "bicycle-model-free", "bicycle-same-state",
+                 "bicycle-agreement",
                  "bicycle-mf-goal"):
         for page in EXPERIMENTS[name].pages:
             text = (out / page).read_text()

@@ -15,6 +15,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle_qutility`: the Qutility's choices against the look-ahead's (Randløv);
 - `bicycle_signal`: the utility gain's signal against the rider's noise;
 - `bicycle_model_free`: model-free DIVA's screens (labels, function class, data);
+- `bicycle_same_state`: same-state pairs on Randløv's equations (the decomposition's part 5);
 - `bicycle_agreement`: Proposition 2, the Qutility's choice against the look-ahead's;
 - `bicycle_mf_goal`: model-free DIVA from same-state pairs at the goal's length;
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
@@ -37,6 +38,7 @@ from diva.study.experiments import (
     bicycle_mf_goal,
     bicycle_model_free,
     bicycle_qutility,
+    bicycle_same_state,
     bicycle_signal,
     bicycle_visibility,
     drex,
@@ -56,8 +58,8 @@ EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
     for module in (fig1, hill_car, hill_car_ranker, oracle, friction, bicycle, bicycle_default,
                    bicycle_ablation, bicycle_visibility, bicycle_diagnosis, bicycle_qutility,
-                   bicycle_signal, bicycle_model_free, bicycle_agreement, bicycle_mf_goal,
-                   bicycle_fidelity, drex, index)}
+                   bicycle_signal, bicycle_model_free, bicycle_same_state, bicycle_agreement,
+                   bicycle_mf_goal, bicycle_fidelity, drex, index)}
 
 
 def find(name: str) -> Experiment:

@@ -59,8 +59,6 @@ PAGES = (
     Page("bicycle_search.md", "Which variants were tried on the way to the defaults?",
          chapter="bicycle"),
     # The bicycle, model-free.
-    Page("bicycle_same_state.md", "Do same-state pairs teach the Qutility the look-ahead's "
-         "choice?", _B + "bicycle_same_state.py", "bicycle, model-free"),
     # The suite.
     Page("suite.md", "What does DIVA do on dm_control suite tasks?", chapter="suite"),
     Page("suite_tasks.md", "How does the suite default score on ten suite tasks, beside "
