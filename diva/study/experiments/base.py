@@ -80,6 +80,11 @@ class Context:
         finally:
             store.close()
 
+    def made_by(self, experiment: str) -> str:
+        """A page's maker: ``Made by `COMMAND` (experiment `NAME`, P protocol)``."""
+        return (f"Made by `{self.command}` (experiment `{experiment}`, {self.protocol.name} "
+                "protocol)")
+
     def write(self, page: str, text: str) -> list[str]:
         """Writes `text` to `page` under the output folder; returns its path."""
         path = self.out / page

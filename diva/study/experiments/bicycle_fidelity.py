@@ -62,8 +62,7 @@ def render(context: Context) -> str:
              for speed, m in zip(SPEEDS, (row["metrics"] for row in rows), strict=True)]
     return (
         "# Bicycle: fidelity\n\n"
-        f"Made by `{context.command}` (experiment `bicycle-fidelity`, {protocol.name} "
-        "protocol), one stored row per speed.\n\n"
+        + context.made_by("bicycle-fidelity") + ", one stored row per speed.\n\n"
         "The passive MuJoCo bicycle: rider held at the centre, no noise, no steering "
         "torque, the drive servo holding the speed; start tilt 0.01 rad, up to "
         f"{protocol.fidelity_seconds:g} s. The Whipple benchmark bicycle (Meijaard et al. "

@@ -78,8 +78,7 @@ def render(context: Context) -> str:
         lines.append(f"| Qutility: {pairs} pairs, κ {kappa}, γ {q_gamma} | "
                      f"{100 * q['agreement']:.0f} % | {' | '.join(map(str, q['counts']))} |\n")
     return ("# Bicycle: the Qutility against the model-based choice (Randløv's model)\n\n"
-            f"Made by `{context.command}` (experiment `{EXPERIMENT.name}`, "
-            f"{context.protocol.name} protocol) from its stored row: "
+            + context.made_by(EXPERIMENT.name) + " from its stored row: "
             f"{dict(job.params)['states']} states near upright (the MSS start box scaled by "
             "0.3), the default variant's utility (run seed 0).\n\n"
             "| policy | agreement with model-based | " + " | ".join(m["actions"]) + " |\n"

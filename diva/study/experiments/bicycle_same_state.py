@@ -122,8 +122,7 @@ def render(context: Context) -> str:
                      f"{statistics.median(m['steps'] for m in found):g} | "
                      f"{np.mean(agree):.2f} ({', '.join(f'{a:.2f}' for a in agree)}) |\n")
     return ("# Bicycle: same-state pairs\n\n"
-            f"Made by `{context.command}` (experiment `{EXPERIMENT.name}`, "
-            f"{context.protocol.name} protocol) from its stored rows.\n\n"
+            + context.made_by(EXPERIMENT.name) + " from its stored rows.\n\n"
             "Randløv's equations, the Qutility mirrored (fast ranker), gains over "
             f"{HOLD} held control steps, {states:,} states x 5 actions, {PAIRS:,} same-state "
             f"pairs (the first row: the package's κ-close pairs instead); {runs} runs to "

@@ -52,8 +52,7 @@ def command(config, recipe: str, runs: int, seed: int) -> str:
 
 def head(context: Context, title: str, experiment: str) -> str:
     """A page's title and its maker."""
-    return (f"# Bicycle: {title}\n\nMade by `{context.command}` (experiment "
-            f"`{experiment}`, {context.protocol.name} protocol) from its stored runs.\n\n")
+    return f"# Bicycle: {title}\n\n{context.made_by(experiment)} from its stored runs.\n\n"
 
 
 def table_line(label: str, config, recipe: str, seed: int, runs: int,

@@ -137,8 +137,7 @@ def render(context: Context) -> str:
     seconds = key.hand_seconds
     return (
         "# Bicycle: label truthfulness and look-ahead visibility\n\n"
-        f"Made by `{context.command}` (experiment `{EXPERIMENT.name}`, "
-        f"{context.protocol.name} protocol) from its stored row.\n\n"
+        + context.made_by(EXPERIMENT.name) + " from its stored row.\n\n"
         f"## 1. Label truthfulness of the paper's MSS (20 MSS x 5 states, {key.truth_seeds} "
         "seeds)\n\n| spacing of states | Randløv | MuJoCo |\n|---|---|---|\n"
         + "".join(f"| {stride} step(s) = {0.01 * stride:g} s | {r:.2f} | {j:.2f} |\n"

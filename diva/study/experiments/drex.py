@@ -390,7 +390,7 @@ def render(context: Context) -> str:
         "from it, and nothing that succeeds.\n\n")
     return (
         "# DIVA beside D-REX\n\n"
-        f"Made by `{context.command}` (experiment `drex`, {context.protocol.name} protocol), "
+        + context.made_by("drex") + ", "
         "one stored row per hill-car friction and method, per bicycle run, per suite task "
         "and method.\n\n"
         "D-REX (Brown, Goo and Niekum, CoRL 2019; `diva.baselines.drex`, `--method drex`): "

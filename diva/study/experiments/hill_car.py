@@ -44,8 +44,7 @@ def render(context: Context) -> str:
                      f"{m['evaluate_s']:.2f} |\n")
     episodes = configs(context.protocol)[0].episodes
     return ("# Model-based DIVA on the hill car\n\n"
-            f"Made by `{context.command}` (experiment `{EXPERIMENT.name}`, "
-            f"{context.protocol.name} protocol) from its stored rows; each row is `diva "
+            + context.made_by(EXPERIMENT.name) + " from its stored rows; each row is `diva "
             f"hill-car --friction F --episodes {episodes} --seed 0`. Defaults: one "
             f"{defaults.mss_length}-state MSS from the goal with the neutral action, RankSVM "
             f"gamma {defaults.gamma}, C {defaults.C}, {defaults.n_pairs} sampled "

@@ -97,8 +97,7 @@ def render(context: Context) -> str:
                      f"{statistics.fmean(m['fit_s'] for m in row):.2f} | "
                      + " | ".join(text) + " |\n")
     return ("# Hill car: ranker settings measured\n\n"
-            f"Made by `{context.command}` (experiment `{EXPERIMENT.name}`, "
-            f"{context.protocol.name} protocol) from its stored rows. One 1,000-state MSS "
+            + context.made_by(EXPERIMENT.name) + " from its stored rows. One 1,000-state MSS "
             "from the goal with the neutral action; RankSVM on states scaled to [0, 1]; "
             f"greedy depth-1 policy; {cells[0][1].episodes} episodes from seeded valley "
             "starts (seeds from 0). Cells: goals reached / episodes, median steps of those "

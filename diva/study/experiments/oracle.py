@@ -111,8 +111,7 @@ def render(context: Context) -> str:
     taus = "".join(f"| {k.friction} | {m['tau_path']:.3f} | {m['tau_grid']:.3f} |\n"
                    for k, m in measured)
     return ("# Hill car: the optimal-control oracle\n\n"
-            f"Made by `{context.command}` (experiment `{EXPERIMENT.name}`, "
-            f"{context.protocol.name} protocol) from its stored rows. Value iteration on a "
+            + context.made_by(EXPERIMENT.name) + " from its stored rows. Value iteration on a "
             "grid of (position, speed) from the goal's left (x in [-1.2, 0.5] m, dx/dt in "
             "[-2.1, 2.1] m/s), transitions from the MuJoCo model (`mujoco.rollout`, one "
             "control step per action), bilinear interpolation; optimal steps = the oracle's "
