@@ -10,6 +10,7 @@ import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
 from diva.study.experiments.bicycle_diagnosis import NEAR_UPRIGHT
+from diva.study.experiments.bicycle_model_free import MODEL_FREE_ROWS
 from diva.study.experiments.bicycle_tables import head
 from diva.study.experiments.rows import row_job, stored_config
 from diva.study.runs.jobs import StoredJob
@@ -17,16 +18,13 @@ from diva.study.runs.jobs import StoredJob
 SWEEP = "bicycle-agreement"
 PAGE = "bicycle_agreement.md"
 SEED = 4000
-# Per model: the paper's Qutility and the best of docs/bicycle_model_free.md.
+# Per model: the paper's Qutility and the best of docs/bicycle_model_free.md (its rows'
+# settings, shorter labels).
 SETTINGS = {
-    "randlov": (("the paper's", {}),
-                ("mirrored, held 3, 20,000 pairs (fast)",
-                 {"q_mirror": True, "q_hold": 3, "pairs": 20000, "transitions": 15000,
-                  "q_ranker": "fast"})),
-    "mujoco": (("the paper's", {}),
-               ("on (ω, ω̇), mirrored, held 5 (fast)",
-                {"q_mirror": True, "q_hold": 5, "q_features": ("tilt", "tilt_rate"),
-                 "q_ranker": "fast"})),
+    "randlov": (("the paper's", MODEL_FREE_ROWS["randlov"][0][1]),
+                ("mirrored, held 3, 20,000 pairs (fast)", MODEL_FREE_ROWS["randlov"][2][1])),
+    "mujoco": (("the paper's", MODEL_FREE_ROWS["mujoco"][0][1]),
+               ("on (ω, ω̇), mirrored, held 5 (fast)", MODEL_FREE_ROWS["mujoco"][1][1])),
 }
 
 

@@ -14,6 +14,7 @@ import statistics
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
+from diva.study.experiments.bicycle_diagnosis import NEAR_UPRIGHT
 from diva.study.experiments.rows import row_job
 from diva.study.runs.jobs import StoredJob
 
@@ -78,8 +79,7 @@ def same_state_run(seed: int, exact: bool, along_falls: bool | None, steps: int,
                             action_map=reflected_actions(controls, CONTROL_SYMMETRY).tolist())
         qutility.fit(transitions, learned.utility, pairs=same_state_pairs(
             states, len(controls), PAIRS, np.random.default_rng(seed)))
-    probe = np.random.default_rng(seed).uniform([-0.02, -0.02, -0.1, -0.1],
-                                                [0.02, 0.02, 0.1, 0.1], (200, 4))
+    probe = np.random.default_rng(seed).uniform(*NEAR_UPRIGHT, (200, 4))
     sim = RandlovBicycle(config.actions, noise=0.0)
     agree = model_based_agreement(None, qutility, learned.utility, probe, hold=HOLD,
                                   simulator=sim, set_state=sim.set_state)

@@ -110,7 +110,7 @@ def suite_config(size: Sizes, domain: str, task: str, method: str):
 def hill_car_jobs(size: Sizes) -> list[StoredJob]:
     """One stored row per friction and method."""
     return [row_job("hill_car/reach_top", "hill_car_row", hill_car_config(size, f, m),
-                 HILL_CAR_SEED) for f in size.frictions for m in METHODS]
+                    HILL_CAR_SEED) for f in size.frictions for m in METHODS]
 
 
 def bicycle_jobs(size: Sizes) -> list[StoredJob]:
