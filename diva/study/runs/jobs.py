@@ -198,6 +198,7 @@ def sweep_run(seed: int, method: str, friction: float, **config) -> dict:
             metrics["iterations"] = result["iterations"]
             metrics["selected_iteration"] = result["selected_iteration"]
     end = time.perf_counter()
-    metrics.update(learn_s=learned - start, evaluate_s=end - learned, wall_s=end - start)
+    # The run's wall_s is `StoredJob.run`'s.
+    metrics.update(learn_s=learned - start, evaluate_s=end - learned)
     return metrics
 
