@@ -30,7 +30,6 @@ import time
 import mujoco
 import numpy as np
 from joblib import delayed
-from suite_study import _run, command  # the same `diva suite` line the suite pages print
 
 from diva.features import state_names
 from diva.planning import SamplingPlanner
@@ -41,6 +40,14 @@ from diva.study.suite import (
     paper_config,
     suite_run,
 )
+from diva.study.suite import command_line as command  # the `diva suite` line of a config
+
+
+def _run(config):
+    start = time.perf_counter()
+    result, _ = suite_run(config)
+    return config, result, time.perf_counter() - start
+
 
 SWINGUPS = (("cartpole", "swingup"), ("acrobot", "swingup"))
 PLANNERS = ({"planner": "greedy"}, {"planner": "sampling"},

@@ -25,7 +25,9 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     assert first["protocol"] == "quick"
     assert list(first["wall_s"]) == ["fig1", "hill car", "hill car page", "hill car ranker",
                                      "hill car ranker page", "oracle", "oracle page",
-                                     "sweep", "report",
+                                     "sweep", "report", "model-free", "model-free page",
+                                     "rank iteration", "rank iteration pages",
+                                     "rank iteration maps",
                                      "bicycle", "bicycle page",
                                      "bicycle default", "bicycle default pages",
                                      "bicycle ablation", "bicycle ablation page",
@@ -37,11 +39,18 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                                      "bicycle same-state", "bicycle same-state page",
                                      "bicycle agreement", "bicycle agreement page",
                                      "bicycle mf-goal", "bicycle mf-goal page",
+                                     "bicycle results", "bicycle results page",
+                                     "bicycle data figure", "bicycle trajectory figure",
+                                     "bicycle search", "bicycle search page",
                                      "bicycle fidelity", "bicycle fidelity page",
+                                     "suite paper recipes", "suite paper pages",
+                                     "suite reversibility",
                                      "D-REX comparison", "D-REX page",
                                      "index"]  # every experiment's parts, in order
     assert (out / "index.md").read_text().startswith("# The documentation, page by page")
-    for name in ("figures/fig1_hill_car_f0.01.png", "figures/fig2_friction.png"):
+    for name in ("figures/fig1_hill_car_f0.01.png", "figures/fig2_friction.png",
+                 "figures/rank_iteration_maps.png", "figures/bicycle_data.png",
+                 "figures/bicycle_trajectory.png"):
         assert (out / name).stat().st_size > 10_000  # a drawn figure, not an empty canvas
     fig2 = (out / "figures" / "fig2_friction.md").read_text()
     budgets = [f"sarsa-{episodes}" for episodes, _, _ in QUICK.sarsa_budgets]
@@ -57,13 +66,20 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     assert "| total |" in summary and "diva reproduce --quick" in summary
     assert first["files"]["sweep"]["ran"] == len(QUICK.sweep_jobs()) == \
         len(QUICK.frictions) * 4 + sum(len(f) * runs for _, f, runs in QUICK.sarsa_budgets)
-    assert first["files"]["bicycle"]["ran"] == len(BICYCLE_ROWS) * QUICK.bicycle_runs
+    # The model-free page ran three of the table's rows before it (Randløv's equations: the
+    # paper's recipe, model-based and model-free, and this project's variant): one run each.
+    names = list(EXPERIMENTS)
+    before = {(j.config_hash(), j.seed) for name in names[:names.index("bicycle")]
+              for j in EXPERIMENTS[name].stored_jobs(QUICK)}
+    table_jobs = bicycle_jobs(QUICK)
+    assert len(table_jobs) == len(BICYCLE_ROWS) * QUICK.bicycle_runs
+    assert sum((j.config_hash(), j.seed) in before for j in table_jobs) == 3
+    assert first["files"]["bicycle"]["ran"] == len(table_jobs) - 3
 
     drex = (out / "drex.md").read_text()
     assert "| 0.01 |" in drex and "| pendulum/swingup |" in drex and "| D-REX |" in drex
     # A row an earlier experiment stored is not run again (the default's upright run is
     # D-REX's DIVA run on the bicycle, the hill-car page's at friction 0.01 on the hill car).
-    names = list(EXPERIMENTS)
     earlier = {(j.config_hash(), j.seed) for name in names[:names.index("drex")]
                for j in EXPERIMENTS[name].stored_jobs(QUICK)}
     drex_jobs = EXPERIMENTS["drex"].stored_jobs(QUICK)
@@ -74,9 +90,9 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     for name in ("bicycle-default", "bicycle-ablation", "bicycle-visibility",
                  "bicycle-diagnosis", "bicycle-qutility",
                  "bicycle-signal", "bicycle-model-free", "bicycle-same-state",
-                 "bicycle-agreement",
-                 "bicycle-mf-goal"):
-        for page in EXPERIMENTS[name].pages:
+                 "bicycle-agreement", "bicycle-mf-goal", "bicycle-results",
+                 "bicycle-search"):
+        for page in (p for p in EXPERIMENTS[name].pages if p.endswith(".md")):
             text = (out / page).read_text()
             lines = text.splitlines()
             heads = {lines[k - 1] for k, line in enumerate(lines) if line.startswith("|---")}

@@ -7,6 +7,9 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `hill_car_ranker`: the hill car's ranker settings (constraints, γ, C) measured;
 - `oracle`: the hill car's optimal-control oracle, its convergence and what it measures;
 - `friction`: the friction sweep and its tables (the paper's Fig. 2);
+- `rank_iteration`: rank policy iteration on the hill car (against the oracle), the
+  bicycle and the suite;
+- `model_free`: model-free DIVA beside model-based on both tasks, Proposition 2 checked;
 - `bicycle`: the bicycle table;
 - `bicycle_default`: the MuJoCo default from upright and tilted, and its cheaper variants;
 - `bicycle_ablation`: one change to the MuJoCo default per row;
@@ -18,7 +21,11 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle_same_state`: same-state pairs on Randløv's equations (the decomposition's part 5);
 - `bicycle_agreement`: Proposition 2, the Qutility's choice against the look-ahead's;
 - `bicycle_mf_goal`: model-free DIVA from same-state pairs at the goal's length;
+- `bicycle_results`: the paper's recipe and the default variant (100 runs), the data
+  they need, and the bicycle figures;
+- `bicycle_search`: the staged search for a variant that balances;
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
+- `suite_paper`: the paper's recipes on the suite (the earlier default) and its screens;
 - `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
 - `index`: ``docs/index.md``, every page of the documentation with its question;
 - `base`: `Experiment`, `Context`, the protocols (`FULL`, `QUICK`), `stored_parts`;
@@ -38,7 +45,9 @@ from diva.study.experiments import (
     bicycle_mf_goal,
     bicycle_model_free,
     bicycle_qutility,
+    bicycle_results,
     bicycle_same_state,
+    bicycle_search,
     bicycle_signal,
     bicycle_visibility,
     drex,
@@ -47,7 +56,10 @@ from diva.study.experiments import (
     hill_car,
     hill_car_ranker,
     index,
+    model_free,
     oracle,
+    rank_iteration,
+    suite_paper,
 )
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
 
@@ -56,10 +68,12 @@ __all__ = ["EXPERIMENTS", "FULL", "QUICK", "Context", "Experiment", "Protocol", 
 # In the order `diva reproduce` runs them.
 EXPERIMENTS: dict[str, Experiment] = {
     module.EXPERIMENT.name: module.EXPERIMENT
-    for module in (fig1, hill_car, hill_car_ranker, oracle, friction, bicycle, bicycle_default,
-                   bicycle_ablation, bicycle_visibility, bicycle_diagnosis, bicycle_qutility,
-                   bicycle_signal, bicycle_model_free, bicycle_same_state, bicycle_agreement,
-                   bicycle_mf_goal, bicycle_fidelity, drex, index)}
+    for module in (fig1, hill_car, hill_car_ranker, oracle, friction, model_free,
+                   rank_iteration, bicycle,
+                   bicycle_default, bicycle_ablation, bicycle_visibility, bicycle_diagnosis,
+                   bicycle_qutility, bicycle_signal, bicycle_model_free, bicycle_same_state,
+                   bicycle_agreement, bicycle_mf_goal, bicycle_results, bicycle_search,
+                   bicycle_fidelity, suite_paper, drex, index)}
 
 
 def find(name: str) -> Experiment:

@@ -5,6 +5,7 @@ reproduction runs (`Protocol`)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -119,14 +120,17 @@ class Experiment:
 
 
 def stored_parts(run: str, write: str, sweep: str, jobs: Callable[[Protocol], list],
-                 pages: Callable[[Context], dict[str, str]]
+                 pages: Callable[[Context], dict[str, str]],
+                 afresh: tuple[tuple[str, Callable[[Context], list[str]]], ...] = ()
                  ) -> Callable[[Context], list[tuple[str, Callable[[], Any]]]]:
     """The parts of an experiment whose pages are rendered from its stored rows: part
     `run` runs the `jobs` the store lacks under `sweep`, part `write` writes each of the
-    `pages` (page: text) rendered from the store."""
+    `pages` (page: text) rendered from the store; then each (name, `write(context)` ->
+    its files) of `afresh`, a page or figure computed anew."""
     def parts(context: Context) -> list[tuple[str, Callable[[], Any]]]:
         return [(run, lambda: context.run(jobs(context.protocol), sweep)),
                 (write, lambda: [path for page, text in pages(context).items()
-                                 for path in context.write(page, text)])]
+                                 for path in context.write(page, text)]),
+                *((name, functools.partial(make, context)) for name, make in afresh)]
 
     return parts

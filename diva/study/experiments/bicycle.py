@@ -38,6 +38,16 @@ def bicycle_job(model: str, recipe: str, method: str, seed: int,
                             (("recipe", recipe),))
 
 
+def table_job(config, seed: int) -> StoredJob:
+    """The stored run of `config` with `seed`: the table's run where `config` is one of its
+    rows (on its model, any step limit), else `rows.bicycle_job`; so a page that runs a
+    table row's config shares its runs."""
+    for recipe in ("paper", "diva", "model-free"):
+        if config == row_config(config.model, recipe, config.method, config.steps):
+            return bicycle_job(config.model, recipe, config.method, seed, config.steps)
+    return rows.bicycle_job(config, seed)
+
+
 def bicycle_jobs(protocol: Protocol) -> list[StoredJob]:
     """Every run of the bicycle table, seeds 0 .. runs - 1 per row."""
     return [bicycle_job(model, recipe, method, seed, protocol.bicycle_steps)

@@ -16,16 +16,21 @@ RUN_S = ("*run s* is the row's runs' wall clock summed (each run on one worker; 
          "were shared with other jobs: not a timing)")
 
 
-def block(config, seed: int, runs: int) -> list[StoredJob]:
-    """The stored rows of `runs` runs of `config` (a `BicycleConfig`), seeds from `seed`."""
-    return [bicycle_job(config, seed + k) for k in range(runs)]
+def block(config, seed: int, runs: int, shared: bool = False) -> list[StoredJob]:
+    """The stored rows of `runs` runs of `config` (a `BicycleConfig`), seeds from `seed`;
+    `shared`: where `config` is a row of the bicycle table, that row's stored runs
+    (`diva.study.experiments.bicycle.table_job`)."""
+    from diva.study.experiments.bicycle import table_job
+
+    job = table_job if shared else bicycle_job
+    return [job(config, seed + k) for k in range(runs)]
 
 
 def stored_metrics(context: Context, config, seed: int, runs: int,
-                   sweep: str) -> list[dict]:
-    """The stored metrics of `block(config, seed, runs)` (`sweep` names the experiment's
-    rows in the message if any is missing)."""
-    return [row["metrics"] for row in context.rows(block(config, seed, runs), sweep)]
+                   sweep: str, shared: bool = False) -> list[dict]:
+    """The stored metrics of `block(config, seed, runs, shared)` (`sweep` names the
+    experiment's rows in the message if any is missing)."""
+    return [row["metrics"] for row in context.rows(block(config, seed, runs, shared), sweep)]
 
 
 def count(rows: list[dict]) -> str:

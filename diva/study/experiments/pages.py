@@ -36,29 +36,15 @@ PAGES = (
          "equations?", _B + "hill_car_calibration.py", "hill car"),
     Page("friction_sweep.md", "Does the paper's Fig. 2 reproduce: DIVA against SARSA(λ) "
          "over friction?", chapter="hill car"),
-    Page("model_free.md", "Does model-free DIVA (the Qutility) match model-based DIVA on "
-         "both tasks?", _B + "model_free.py", "hill car"),
-    # Rank policy iteration.
     Page("rank_iteration.md", "Does improving U from the greedy policy's own runs help?",
          chapter="rank iteration"),
-    Page("rank_iteration_hill_car.md", "How close does rank iteration bring the hill car "
-         "to the oracle?", _B + "rank_iteration.py hill-car", "rank iteration"),
-    Page("rank_iteration_bicycle.md", "Does rank iteration teach the bicycle to recover "
-         "from a lean?", _B + "rank_iteration.py bicycle", "rank iteration"),
-    Page("rank_iteration_suite.md", "Does rank iteration help on dm_control suite tasks?",
-         _B + "rank_iteration.py suite", "rank iteration"),
     # The bicycle.
     Page("bicycle.md", "Does the paper's bicycle recipe balance, and which variants do on "
          "each model?", chapter="bicycle"),
-    Page("bicycle_results.md", "The paper's recipe and the default variant on both "
-         "models, and the data they need", _B + "bicycle_results.py", "bicycle"),
     Page("bicycle_timestep.md", "How far does a larger physics timestep move the MuJoCo "
          "bicycle?", _B + "bicycle_timestep.py", "bicycle"),
     Page("bicycle_model.md", "How does the MuJoCo bicycle differ from Randløv's "
          "equations?", _B + "bicycle_model.py", "bicycle"),
-    Page("bicycle_search.md", "Which variants were tried on the way to the defaults?",
-         chapter="bicycle"),
-    # The bicycle, model-free.
     # The suite.
     Page("suite.md", "What does DIVA do on dm_control suite tasks?", chapter="suite"),
     Page("suite_tasks.md", "How does the suite default score on ten suite tasks, beside "
@@ -69,16 +55,6 @@ PAGES = (
          "DIVA's utility?", _B + "suite_default.py horizons", "suite"),
     Page("reward_cost.md", "What does a decision of the reward planner cost beside "
          "DIVA's?", _B + "reward_cost.py", "suite"),
-    Page("suite_results.md", "The earlier suite recipes' results on pendulum, cartpole "
-         "and acrobot", _B + "suite_study.py results", "suite"),
-    Page("suite_recipes.md", "Which bad behaviour makes the best MSS on the suite?",
-         _B + "suite_study.py recipes", "suite"),
-    Page("suite_selection.md", "How was the earlier (pendulum) suite default chosen?",
-         _B + "suite_study.py selection", "suite"),
-    Page("suite_reversibility.md", "Is the neutral fall a Murphy sequence on the suite's "
-         "tasks?", _B + "suite_study.py reversibility", "suite"),
-    Page("suite_tasks_screens.md", "Why did cartpole balance and the point mass miss "
-         "under the earlier default?", _B + "suite_study.py screens", "suite"),
     Page("planning.md", "Does the sampling planner beat the greedy look-ahead on the "
          "swing-ups?", _B + "planner_study.py", "suite"),
     Page("your_task.md", "How do I run DIVA on a task of my own?", chapter="suite"),

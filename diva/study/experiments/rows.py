@@ -69,8 +69,9 @@ def bicycle_run(seed: int, **fields) -> dict:
 
 
 def suite_row(seed: int, **fields) -> dict:
-    """`diva suite` of the config `fields`: the return, goals reached and held,
-    transitions, D-REX's record."""
+    """`diva suite` of the config `fields`: the return, goals reached and held, the median
+    first step at the goal, transitions, the evaluation's wall clock, rank iteration's
+    held-out scores and choice, D-REX's record."""
     from diva.study.suite import SuiteConfig, suite_run
 
     result, _ = suite_run(stored_config(SuiteConfig, fields, seed=seed))
@@ -78,6 +79,11 @@ def suite_row(seed: int, **fields) -> dict:
     return {"steps": s["held"], "success": s["held"] == s["episodes"],
             "episodes": s["episodes"], "mean_return": s["mean_return"],
             "sd_return": s["sd_return"], "reached": s["reached"], "held": s["held"],
+            "median_first_success": s["median_first_success"],
+            "returns": [e["return"] for e in result["episodes"]],
+            "evaluate_s": result["timings"]["evaluate_s"],
+            "holdout_scores": [h["holdout_score"] for h in result.get("iterations", [])],
+            "selected_iteration": result.get("selected_iteration"),
             "transitions": result.get("transitions", 0), "drex": result.get("drex")}
 
 

@@ -49,7 +49,12 @@ def run_sweep(jobs: list[StoredJob], db: str | Path = DEFAULT_DB, sweep: str = "
     store = ResultStore(db)
     try:
         done = store.finished()
-        todo = [job for job in jobs if (job.config_hash(), job.seed) not in done]
+        todo = []
+        for job in jobs:  # each key once: two pages' rows may be one run
+            key = (job.config_hash(), job.seed)
+            if key not in done:
+                done.add(key)
+                todo.append(job)
         if echo is not None:
             echo(f"sweep {sweep}: {len(jobs)} runs ({len(jobs) - len(todo)} already stored) "
                  f"-> {store.path} ({backend})")
