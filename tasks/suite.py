@@ -222,7 +222,7 @@ class Declared:
 # (`_cartpole_success` reads them all), around the model's upright pose.
 # The settings: where the suite default (`diva.study.suite.SuiteConfig`) missed a task's
 # goal on the selection seeds, the change that was measured to fix it
-# (docs/suite_default.md, `python benchmarks/suite_default.py selection`).
+# (docs/suite_default.md, `diva reproduce --experiment suite-default`).
 _FAST_CONTROL = ("the control step is 0.01 s, half the others': the default 20 steps plan "
                  "0.2 s ahead, too short to see the pole's fall; 40 steps (0.4 s, as the "
                  "other tasks' 20) measured better on every cartpole task and the acrobot")

@@ -18,7 +18,7 @@ def _reproduce(capsys, out, *extra):
     return json.loads(capsys.readouterr().out)
 
 
-@pytest.mark.slow  # two `diva reproduce --quick` runs, about 70 s
+@pytest.mark.slow  # two `diva reproduce --quick` runs, about 2 min
 def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path, capsys):
     out = tmp_path / "docs"
     first = _reproduce(capsys, out)
@@ -44,7 +44,9 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                                      "bicycle search", "bicycle search page",
                                      "bicycle fidelity", "bicycle fidelity page",
                                      "suite paper recipes", "suite paper pages",
-                                     "suite reversibility",
+                                     "suite reversibility", "suite default",
+                                     "suite default page", "suite tasks",
+                                     "suite tasks pages",
                                      "D-REX comparison", "D-REX page",
                                      "index"]  # every experiment's parts, in order
     assert (out / "index.md").read_text().startswith("# The documentation, page by page")

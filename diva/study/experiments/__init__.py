@@ -26,6 +26,9 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `bicycle_search`: the staged search for a variant that balances;
 - `bicycle_fidelity`: the passive MuJoCo bicycle's self-stable speeds;
 - `suite_paper`: the paper's recipes on the suite (the earlier default) and its screens;
+- `suite_default`: the screen that chose the suite default, on selection seeds;
+- `suite_tasks`: the suite default on ten tasks beside its yardsticks, and the reward
+  planner's horizons;
 - `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
 - `index`: ``docs/index.md``, every page of the documentation with its question;
 - `base`: `Experiment`, `Context`, the protocols (`FULL`, `QUICK`), `stored_parts`;
@@ -59,7 +62,9 @@ from diva.study.experiments import (
     model_free,
     oracle,
     rank_iteration,
+    suite_default,
     suite_paper,
+    suite_tasks,
 )
 from diva.study.experiments.base import FULL, QUICK, Context, Experiment, Protocol
 
@@ -73,7 +78,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                    bicycle_default, bicycle_ablation, bicycle_visibility, bicycle_diagnosis,
                    bicycle_qutility, bicycle_signal, bicycle_model_free, bicycle_same_state,
                    bicycle_agreement, bicycle_mf_goal, bicycle_results, bicycle_search,
-                   bicycle_fidelity, suite_paper, drex, index)}
+                   bicycle_fidelity, suite_paper, suite_default, suite_tasks, drex,
+                   index)}
 
 
 def find(name: str) -> Experiment:

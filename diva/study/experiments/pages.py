@@ -47,12 +47,6 @@ PAGES = (
          "equations?", _B + "bicycle_model.py", "bicycle"),
     # The suite.
     Page("suite.md", "What does DIVA do on dm_control suite tasks?", chapter="suite"),
-    Page("suite_tasks.md", "How does the suite default score on ten suite tasks, beside "
-         "its yardsticks?", _B + "suite_default.py table", "suite"),
-    Page("suite_default.md", "How was the suite default chosen (every screen)?",
-         _B + "suite_default.py selection", "suite"),
-    Page("suite_horizons.md", "How far ahead must the task's own reward plan to match "
-         "DIVA's utility?", _B + "suite_default.py horizons", "suite"),
     Page("reward_cost.md", "What does a decision of the reward planner cost beside "
          "DIVA's?", _B + "reward_cost.py", "suite"),
     Page("planning.md", "Does the sampling planner beat the greedy look-ahead on the "

@@ -70,8 +70,9 @@ def bicycle_run(seed: int, **fields) -> dict:
 
 def suite_row(seed: int, **fields) -> dict:
     """`diva suite` of the config `fields`: the return, goals reached and held, the median
-    first step at the goal, transitions, the evaluation's wall clock, rank iteration's
-    held-out scores and choice, D-REX's record."""
+    first step at the goal, the episodes' returns and control steps, transitions, the
+    evaluation's wall clock, rank iteration's held-out scores and choice, D-REX's
+    record."""
     from diva.study.suite import SuiteConfig, suite_run
 
     result, _ = suite_run(stored_config(SuiteConfig, fields, seed=seed))
@@ -81,6 +82,7 @@ def suite_row(seed: int, **fields) -> dict:
             "sd_return": s["sd_return"], "reached": s["reached"], "held": s["held"],
             "median_first_success": s["median_first_success"],
             "returns": [e["return"] for e in result["episodes"]],
+            "control_steps": sum(e["steps"] for e in result["episodes"]),
             "evaluate_s": result["timings"]["evaluate_s"],
             "holdout_scores": [h["holdout_score"] for h in result.get("iterations", [])],
             "selected_iteration": result.get("selected_iteration"),
