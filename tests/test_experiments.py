@@ -68,7 +68,7 @@ STORED = [name.replace("-", "_") for name, e in EXPERIMENTS.items()
 
 
 def test_every_stored_row_experiment_is_checked_against_its_committed_pages():
-    assert len(STORED) == 23 and {"bicycle_default", "drex", "hill_car_ranker", "suite_paper",
+    assert len(STORED) == 24 and {"bicycle_default", "drex", "hill_car_ranker", "suite_paper",
                                   "rank_iteration", "suite_tasks"} <= set(STORED)
 
 

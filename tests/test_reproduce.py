@@ -46,7 +46,7 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
                                      "suite paper recipes", "suite paper pages",
                                      "suite reversibility", "suite default",
                                      "suite default page", "suite tasks",
-                                     "suite tasks pages",
+                                     "suite tasks pages", "planning", "planning page",
                                      "D-REX comparison", "D-REX page",
                                      "index"]  # every experiment's parts, in order
     assert (out / "index.md").read_text().startswith("# The documentation, page by page")

@@ -29,6 +29,7 @@ render the pages from the store (`diva reproduce --experiment NAME`; ``--list`` 
 - `suite_default`: the screen that chose the suite default, on selection seeds;
 - `suite_tasks`: the suite default on ten tasks beside its yardsticks, and the reward
   planner's horizons;
+- `planning`: the sampling planner beside the greedy look-ahead, and standing up;
 - `drex`: DIVA beside the D-REX baseline on the hill car, the bicycle and the suite;
 - `index`: ``docs/index.md``, every page of the documentation with its question;
 - `base`: `Experiment`, `Context`, the protocols (`FULL`, `QUICK`), `stored_parts`;
@@ -61,6 +62,7 @@ from diva.study.experiments import (
     index,
     model_free,
     oracle,
+    planning,
     rank_iteration,
     suite_default,
     suite_paper,
@@ -78,8 +80,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                    bicycle_default, bicycle_ablation, bicycle_visibility, bicycle_diagnosis,
                    bicycle_qutility, bicycle_signal, bicycle_model_free, bicycle_same_state,
                    bicycle_agreement, bicycle_mf_goal, bicycle_results, bicycle_search,
-                   bicycle_fidelity, suite_paper, suite_default, suite_tasks, drex,
-                   index)}
+                   bicycle_fidelity, suite_paper, suite_default, suite_tasks, planning,
+                   drex, index)}
 
 
 def find(name: str) -> Experiment:

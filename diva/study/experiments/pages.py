@@ -49,8 +49,8 @@ PAGES = (
     Page("suite.md", "What does DIVA do on dm_control suite tasks?", chapter="suite"),
     Page("reward_cost.md", "What does a decision of the reward planner cost beside "
          "DIVA's?", _B + "reward_cost.py", "suite"),
-    Page("planning.md", "Does the sampling planner beat the greedy look-ahead on the "
-         "swing-ups?", _B + "planner_study.py", "suite"),
+    Page("planner_cost.md", "What does a planning step cost beside its own rollout?",
+         _B + "planner_cost.py", "suite"),
     Page("your_task.md", "How do I run DIVA on a task of my own?", chapter="suite"),
     # Engineering.
     Page("reproduce.md", "How long did the last `diva reproduce` take, per part?",
