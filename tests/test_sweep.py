@@ -95,6 +95,13 @@ def test_rerun_skips_finished_runs(tmp_path, fake):
     assert second == {**second, "ran": 0, "skipped": 12} and len(fake.calls) == 12
 
 
+def test_a_key_listed_twice_runs_once(tmp_path, fake):
+    # Two pages' rows may be one run: the list holds it twice, the sweep runs it once.
+    jobs = friction_jobs([0.0], ["diva"], 2)
+    result = sweep.run_sweep([*jobs, jobs[0]], db=tmp_path / "runs.sqlite", n_jobs=1)
+    assert (result["ran"], result["skipped"]) == (2, 1) and len(fake.calls) == 2
+
+
 def test_a_crash_mid_sweep_loses_nothing_and_redoes_nothing(tmp_path, fake):
     db = tmp_path / "runs.sqlite"
     jobs = friction_jobs([0.0, 0.01], ["diva"], 4)
