@@ -11,7 +11,8 @@ import dataclasses
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.suite_tasks import EXPENSIVE, GOALS, TASKS, suite_job
+from diva.study.experiments.rows import suite_job
+from diva.study.experiments.suite_tasks import EXPENSIVE, GOALS, TASKS
 
 SWEEP = "suite-default"
 PAGE = "suite_default.md"
@@ -130,8 +131,13 @@ def jobs(protocol: Protocol) -> list:
 
 
 def flags(changes: dict) -> str:
-    """The changes as `diva suite` flags."""
-    return " ".join(f"--{k.replace('_', '-')} "
+    """The changes as `diva suite` flags, in their order (each field's flag name,
+    `diva.study.flag_name`; the values as written, a tuple comma-joined)."""
+    from diva.study import flag_name
+    from diva.study.suite import SuiteConfig
+
+    fields = {f.name: f for f in dataclasses.fields(SuiteConfig)}
+    return " ".join(f"--{flag_name(fields[k])} "
                     + (",".join(v) if isinstance(v, tuple) else str(v))
                     for k, v in changes.items())
 
