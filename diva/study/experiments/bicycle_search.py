@@ -101,12 +101,13 @@ def render(context: Context) -> str:
             "pairs, 2-step look-ahead). Label truthfulness: the fraction of within-MSS "
             f"pairs (earlier, later) in which |tilt| grew; {RUN_S}. What the stages found "
             "is read in `bicycle.md`.\n"]
+    found = iter(row["metrics"] for row in context.rows(jobs(context.protocol), SWEEP))
     for n, (what, runs, steps, configs) in enumerate(stages(context.protocol), 1):
         text.append(f"\n## Stage {n}: {runs} runs each, up to {steps:,} steps\n\n{what}\n\n"
                     "| model | setting | balanced | median steps | label truthfulness | "
                     "MSS states (first run) | run s |\n|---|---|---|---|---|---|---|\n")
         for config in configs:
-            rows = [row["metrics"] for row in context.rows(block(config, 0, runs), SWEEP)]
+            rows = [next(found) for _ in range(runs)]  # the store read once, in jobs' order
             truth = sum(r["label_truthfulness"] for r in rows) / len(rows)
             text.append(f"| {config.model} | {describe(config)} | {count(rows)} | "
                         f"{median(rows)} | {truth:.2f} | {rows[0]['mss_states']} | "

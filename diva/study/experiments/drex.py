@@ -11,7 +11,7 @@ import statistics
 
 from diva.baselines.drex import NOISE_SCHEDULE
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.rows import bicycle_job, row_job
+from diva.study.experiments.rows import bicycle_job, row_job, suite_job
 from diva.study.runs.jobs import StoredJob
 
 SWEEP = "drex"
@@ -121,7 +121,7 @@ def bicycle_jobs(size: Sizes) -> list[StoredJob]:
 
 def suite_jobs(size: Sizes) -> list[StoredJob]:
     """One stored row per suite task and method."""
-    return [row_job("suite", "suite_row", suite_config(size, d, t, m), SUITE_SEED)
+    return [suite_job(suite_config(size, d, t, m))  # seed SUITE_SEED, the config's own
             for d, t in size.suite_tasks for m in suite_methods(d)]
 
 
@@ -146,7 +146,7 @@ def selection_jobs(size: Sizes) -> list[StoredJob]:
     hill_car, suite = selection_configs(size)
     return ([row_job("hill_car/reach_top", "hill_car_row", c, SELECTION_SEED)
              for c in hill_car]
-            + [row_job("suite", "suite_row", c, SUITE_SELECTION_SEED) for c in suite])
+            + [suite_job(c) for c in suite])  # seed SUITE_SELECTION_SEED, the config's own
 
 
 def jobs(protocol: Protocol) -> list[StoredJob]:

@@ -62,31 +62,30 @@ def model_free_row(seed: int, **fields) -> dict:
     the pair sampling, and the fraction of a `GRID` x `GRID` grid of (position, speed)
     where ``argmax_a Q_U(s, a)`` is the model-based ``argmax_a U(tr(s, a))``."""
     from diva.qutility import model_based_agreement
-    from diva.study.experiments.rows import stored_config
+    from diva.study.experiments.rows import hill_car_metrics, stored_config
     from diva.study.hill_car import HillCarConfig, hill_car_run
 
     result, artifacts = hill_car_run(stored_config(HillCarConfig, fields, seed=seed))
     grid = np.stack(np.meshgrid(np.linspace(-1.2, 0.49, GRID), np.linspace(-2.0, 2.0, GRID)),
                     axis=-1).reshape(-1, 2)
-    s = result["summary"]
-    reached = round(s["success_rate"] * s["episodes"])
-    return {"steps": int(s["median_steps"] or 0), "success": reached == s["episodes"],
-            "reached": reached, "episodes": s["episodes"], "median_steps": s["median_steps"],
-            "pair_sampling": result["pair_sampling"],
+    return {**hill_car_metrics(result), "pair_sampling": result["pair_sampling"],
             "agreement": model_based_agreement(artifacts.env, artifacts.policy.qutility,
                                                artifacts.ranker, grid)}
 
 
-def bicycle_rows(size: Sizes) -> list[tuple[str, object]]:
-    """(utility's name, config) of each bicycle row, model-based and model-free."""
+def bicycle_rows(size: Sizes) -> list[tuple[str, str, object]]:
+    """(utility's name, the recipe its command starts from, config) of each bicycle row,
+    model-based and model-free."""
     from diva.study.bicycle import BicycleConfig, default_variant
 
     found = []
     for model in size.models:
-        for name, base in (("the paper's recipe", BicycleConfig(model=model)),
-                           ("Randløv's default variant",
-                            dataclasses.replace(default_variant("randlov"), model=model))):
-            found += [(name, dataclasses.replace(base, method=method, steps=size.steps))
+        for name, recipe, base in (
+                ("the paper's recipe", "paper", BicycleConfig(model=model)),
+                ("Randløv's default variant", "diva" if model == "randlov" else "paper",
+                 dataclasses.replace(default_variant("randlov"), model=model))):
+            found += [(name, recipe, dataclasses.replace(base, method=method,
+                                                         steps=size.steps))
                       for method in ("diva", "diva-mf")]
     return found
 
@@ -95,7 +94,7 @@ def jobs(protocol: Protocol) -> list:
     """Every stored row of the page."""
     size = sizes(protocol)
     return ([job for pair in hill_car_jobs(size) for job in pair]
-            + [job for _, config in bicycle_rows(size)
+            + [job for _, _, config in bicycle_rows(size)
                for job in block(config, BICYCLE_SEED, size.runs, shared=True)])
 
 
@@ -134,12 +133,10 @@ def render(context: Context) -> str:
                 f"of its rows; {RUN_S}.\n\n"
                 "| model, utility, method: command | balanced | median steps | close pairs "
                 "(first run) | run s |\n|---|---|---|---|---|\n")
-    for name, config in bicycle_rows(size):
+    for name, recipe, config in bicycle_rows(size):
         metrics = [row["metrics"] for row in context.rows(
             block(config, BICYCLE_SEED, size.runs, shared=True), SWEEP)]
         pairs = metrics[0].get("pair_sampling", {}).get("close_pairs", "-")
-        recipe = "diva" if config.model == "randlov" and name != "the paper's recipe" \
-            else "paper"
         text.append(f"| {config.model}, {name}, {config.method}: "
                     f"`{command(config, recipe, size.runs, BICYCLE_SEED)}` | {count(metrics)} "
                     f"| {median(metrics)} | {pairs} | {run_s(metrics)} |\n")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.suite_tasks import suite_job
+from diva.study.experiments.rows import suite_job
 
 SWEEP = "planning"
 PAGE = "planning.md"

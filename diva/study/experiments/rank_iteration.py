@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.rows import row_job
+from diva.study.experiments.rows import row_job, suite_job
 
 SWEEP = "rank-iteration"
 PAGES = ("rank_iteration_hill_car.md", "rank_iteration_bicycle.md",
@@ -94,7 +94,7 @@ def suite_configs(size: Sizes) -> list:
 
 def suite_jobs(size: Sizes) -> list:
     """One stored row per suite config (`rows.suite_row`)."""
-    return [row_job("suite", "suite_row", c, c.seed) for c in suite_configs(size)]
+    return [suite_job(c) for c in suite_configs(size)]
 
 
 def jobs(protocol: Protocol) -> list:

@@ -49,7 +49,11 @@ def hill_car_row(seed: int, **fields) -> dict:
     learned from, D-REX's record."""
     from diva.study.hill_car import HillCarConfig, run_hill_car
 
-    result = run_hill_car(stored_config(HillCarConfig, fields, seed=seed))
+    return hill_car_metrics(run_hill_car(stored_config(HillCarConfig, fields, seed=seed)))
+
+
+def hill_car_metrics(result: dict) -> dict:
+    """A stored hill-car row's metrics from a `diva hill-car` result."""
     s = result["summary"]
     reached = round(s["success_rate"] * s["episodes"])
     return {"steps": int(s["median_steps"] or 0), "success": reached == s["episodes"],
@@ -66,6 +70,11 @@ def bicycle_run(seed: int, **fields) -> dict:
     from diva.study.bicycle import BicycleConfig, run_once
 
     return run_once(stored_config(BicycleConfig, fields), seed)
+
+
+def suite_job(config) -> StoredJob:
+    """The stored row of `diva suite` with `config` (a `SuiteConfig`, its own seed)."""
+    return row_job("suite", "suite_row", config, config.seed)
 
 
 def suite_row(seed: int, **fields) -> dict:

@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.rows import row_job
+from diva.study.experiments.rows import row_job, suite_job
 
 SWEEP = "suite-paper"
 PAGES = ("suite_results.md", "suite_reversibility.md", "suite_recipes.md",
@@ -92,11 +92,6 @@ def tables(protocol: Protocol) -> dict[str, list]:
         return found
     return {page: [dataclasses.replace(configs[0], episodes=1)]
             for page, configs in found.items()}
-
-
-def suite_job(config):
-    """The stored row of `diva suite` with `config`."""
-    return row_job("suite", "suite_row", config, config.seed)
 
 
 def probe_job():

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 
 from diva.study.experiments.base import Context, Experiment, Protocol, stored_parts
-from diva.study.experiments.rows import row_job
+from diva.study.experiments.rows import suite_job
 
 SWEEP = "suite-tasks"
 PAGES = ("suite_tasks.md", "suite_horizons.md")
@@ -97,11 +97,6 @@ def horizon_config(size: Sizes, task, method: str, horizon: int):
     return _sized(size, recipe_config(domain=domain, task=name, seed=SEED, method=method,
                                       horizon=horizon, knots=4,
                                       episodes=3 if task in EXPENSIVE else 10))
-
-
-def suite_job(config):
-    """The stored row of `diva suite` with `config`."""
-    return row_job("suite", "suite_row", config, config.seed)
 
 
 def jobs(protocol: Protocol) -> list:
