@@ -14,7 +14,16 @@ import rerun as rr
 
 from diva import tasks
 from diva.study.hill_car import HillCarConfig, hill_car_run, run_hill_car
-from diva.viz.recording import PhaseGrid, decision_map, record_bicycle, record_hill_car
+from diva.study.pipeline import Artifacts
+from diva.viz.recording import PhaseGrid, decision_map, record
+
+
+class _Utility:
+    """A stand-in utility for the bicycle's slice of U."""
+
+    @staticmethod
+    def decision_function(states):
+        return -np.abs(states).sum(axis=1)
 
 
 def main():
@@ -28,7 +37,7 @@ def main():
     result, artifacts = hill_car_run(HillCarConfig(friction=0.01), record=True)
     run = time.perf_counter() - start
     start = time.perf_counter()
-    path = record_hill_car(folder / "demo.rrd", result, artifacts)
+    path = record(folder / "demo.rrd", result, artifacts)
     write = time.perf_counter() - start
     start = time.perf_counter()
     env_h = artifacts.env
@@ -44,9 +53,11 @@ def main():
     quaternions = rng.normal(size=(steps + 1, nbody, 4))
     quaternions /= np.linalg.norm(quaternions, axis=2, keepdims=True)
     poses = (rng.normal(size=(steps + 1, nbody, 3)), quaternions)
+    episode = {"seed": 0, "states": rng.normal(size=(steps + 1, 4)),
+               "actions": rng.integers(5, size=steps), "poses": poses}
     start = time.perf_counter()
-    bike = record_bicycle(folder / "bike.rrd", env, poses, rng.normal(size=(steps + 1, 4)),
-                          rng.integers(5, size=steps), lambda s: -np.abs(s).sum(axis=1))
+    bike = record(folder / "bike.rrd", {"task": "bicycle/balance", "config": {}},
+                  Artifacts(env, _Utility(), [], [episode], None))
     bike_write = time.perf_counter() - start
 
     out("# What recording costs\n\n"
@@ -60,7 +71,7 @@ def main():
         f"utility slice | - | "
         f"{bike_write:.2f} s to write ({bike.stat().st_size / 1e6:.1f} MB) |\n\n"
         "Capturing the poses during a MuJoCo episode adds one `mj_kinematics` per step "
-        "(`diva.viz.recording.bicycle_poses`).\n")
+        "(`diva.study.bicycle.body_poses`, with `diva bicycle --rrd`).\n")
 
 
 if __name__ == "__main__":

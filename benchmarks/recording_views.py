@@ -20,16 +20,13 @@ under the suite default, whole.
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from pathlib import Path
 
-from diva.lookahead import GreedyPolicy
-from diva.study import pipeline
-from diva.study.bicycle import bicycle_task, default_variant
+from diva.study.bicycle import bicycle_run, default_variant
 from diva.study.hill_car import HillCarConfig, hill_car_run
 from diva.study.suite import paper_config, recipe_config, suite_run
-from diva.viz.recording import bicycle_poses, record_bicycle, record_hill_car, record_suite
+from diva.viz.recording import record
 
 
 def _steps(length: int) -> dict[str, int]:
@@ -38,11 +35,11 @@ def _steps(length: int) -> dict[str, int]:
     return {"first": 1, "middle": (length - 1) // 2, "last": length - 1}
 
 
-def _episodic(folder: Path, name: str, result, artifacts, write) -> list[Path]:
+def _episodic(folder: Path, name: str, result, artifacts) -> list[Path]:
     longest = max(len(e["states"]) for e in artifacts.episodes[:5])
     paths = []
     for cut, step in _steps(longest).items():
-        paths.append(write(folder / f"{name}_{cut}.rrd", result, artifacts, upto=step))
+        paths.append(record(folder / f"{name}_{cut}.rrd", result, artifacts, upto=step))
         print(f"{paths[-1]}: step {step} of {longest - 1}", file=sys.stderr)
     return paths
 
@@ -50,28 +47,18 @@ def _episodic(folder: Path, name: str, result, artifacts, write) -> list[Path]:
 def main(folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     result, artifacts = hill_car_run(HillCarConfig(friction=0.01), record=True)
-    _episodic(folder, "demo", result, artifacts, record_hill_car)
+    _episodic(folder, "demo", result, artifacts)
     result, artifacts = hill_car_run(HillCarConfig(friction=0.01, iterations=2), record=True)
-    _episodic(folder, "iterates", result, artifacts, record_hill_car)
+    _episodic(folder, "iterates", result, artifacts)
     # The same run opening on its second tab, every iterate's U and decisions.
-    print(record_hill_car(folder / "iterates_tab.rrd", result, artifacts, tab="iterates"),
+    print(record(folder / "iterates_tab.rrd", result, artifacts, tab="iterates"),
           file=sys.stderr)
     result, artifacts = suite_run(paper_config(domain="pendulum", task="swingup", episodes=3),
                                   record=True)
-    _episodic(folder, "pendulum", result, artifacts, record_suite)
+    _episodic(folder, "pendulum", result, artifacts)
 
-    config = default_variant("mujoco", steps=2000)
-    task = bicycle_task(config, 0)
-    utility = pipeline.learn(task, config.ranking, config.iteration).chosen
-    policy = GreedyPolicy(task.env, utility, depth=config.depth, hold=config.hold)
-    (positions, quaternions), states, actions = bicycle_poses(task.env, policy, config.steps,
-                                                              seed=task.seed)
-    meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": 0}
-    for cut, step in _steps(len(states)).items():
-        path = record_bicycle(folder / f"bicycle_{cut}.rrd", task.env,
-                              (positions, quaternions), states, actions,
-                              utility.decision_function, meta, upto=step)
-        print(f"{path}: step {step} of {len(states) - 1}", file=sys.stderr)
+    result, artifacts = bicycle_run(default_variant("mujoco", steps=2000), seed=0, record=True)
+    _episodic(folder, "bicycle", result, artifacts)
 
 
 def suite_default(folder: Path) -> None:
@@ -82,7 +69,7 @@ def suite_default(folder: Path) -> None:
     for domain, task in (("cartpole", "swingup"), ("walker", "stand")):
         result, artifacts = suite_run(recipe_config(domain=domain, task=task, episodes=1),
                                       record=True)
-        print(record_suite(folder / f"{domain}_{task}.rrd", result, artifacts),
+        print(record(folder / f"{domain}_{task}.rrd", result, artifacts),
               file=sys.stderr)
 
 

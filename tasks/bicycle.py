@@ -88,7 +88,7 @@ def get_model_and_assets():
     return models.read("bicycle.xml"), {}
 
 
-def action_table(actions: str, drive: float) -> collections.OrderedDict:
+def control_table(actions: str, drive: float) -> collections.OrderedDict:
     """The control vectors (T, d, drive) of the 5 paper actions or Randløv's 9."""
     if actions == "5":
         pairs = {"nothing": (0.0, 0.0), "steer_left": (_TORQUE, 0.0),
@@ -252,7 +252,7 @@ class Balance(base.Task):
                     f"({math.degrees(FALL_TILT):g}°), got {initial_state[1]:.4g} rad")
             if random_start:
                 raise InvalidInputError("give initial_state or random_start, not both")
-        self.actions = action_table(actions, drive)
+        self.actions = control_table(actions, drive)
         self.noise = float(noise)
         self.random_start = bool(random_start)
         self.initial_state = initial_state

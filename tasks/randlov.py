@@ -20,7 +20,7 @@ import numpy as np
 
 from diva.checks import check_real
 from diva.simulator import PhysicsDivergenceError
-from diva.tasks.bicycle import FALL_TILT, SPEED, STATE_NAMES, SYMMETRY, action_table
+from diva.tasks.bicycle import FALL_TILT, SPEED, STATE_NAMES, SYMMETRY, control_table
 
 DT = 0.01  # s
 V = SPEED  # m/s, 10 km/h
@@ -56,7 +56,7 @@ class RandlovBicycle:
     state_names = STATE_NAMES
 
     def __init__(self, actions: str = "5", noise: float = 0.02, seed=None):
-        table = action_table(actions, drive=0.0)
+        table = control_table(actions, drive=0.0)
         self.action_names = tuple(table)
         self.controls = np.array([v[:2] for v in table.values()])  # (T, d)
         self.n_actions = len(self.controls)

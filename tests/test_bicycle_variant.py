@@ -13,7 +13,7 @@ from diva.actions import reflected_actions
 from diva.features import FeatureUtility, feature_indices, select_symmetry
 from diva.qutility import Qutility, Transitions
 from diva.study.bicycle import default_variant, learn, randlov_episode, run_once
-from diva.tasks.bicycle import CONTROL_SYMMETRY, STATE_NAMES, SYMMETRY, action_table
+from diva.tasks.bicycle import CONTROL_SYMMETRY, STATE_NAMES, SYMMETRY, control_table
 
 
 def test_features_select_named_columns_and_their_symmetry():
@@ -72,7 +72,7 @@ def test_start_from_a_given_tilt_is_honoured():
 
 @pytest.mark.parametrize("ranker", ["exact", "quadratic"])
 def test_mirrored_qutility_is_exactly_symmetric_under_the_action_map(ranker):
-    table = action_table("5", drive=0.0)
+    table = control_table("5", drive=0.0)
     mapping = reflected_actions(np.array(list(table.values())), CONTROL_SYMMETRY)
     np.testing.assert_array_equal(mapping, [0, 2, 1, 4, 3])  # steer and lean swap sides
     rng = np.random.default_rng(1)

@@ -173,7 +173,7 @@ def test_a_users_own_task_runs_the_whole_pipeline_from_the_cli(capsys, monkeypat
         result = json.loads(capsys.readouterr().out)
         returns[method] = result["summary"]["mean_return"]
         if method == "diva":
-            assert result["config"]["suite_task"] == "tiny_user_task:make_env"
+            assert result["task"] == "tiny_user_task:make_env"
             assert result["summary"]["reached"] >= 3 and result["transitions"] > 0
     assert returns["diva"] > returns["random"] + 10
 

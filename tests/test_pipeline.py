@@ -123,3 +123,31 @@ def test_a_field_added_later_is_kept_out_of_the_key_only_while_its_generation_is
     assert stored_fields(Config(d=0), born=1) == {"a": 1, "b": 2, "c": 3, "d": 0}
     with pytest.raises(TypeError, match="no generation"):
         config_field(0, "x", since=99)
+
+
+def test_every_preset_returns_one_result_schema_and_the_row_it_stores():
+    import json
+
+    from diva.study.bicycle import run_once
+    from diva.study.presets import PRESETS
+
+    small = {"hill-car": {"friction": 0.01, "mss_length": 300, "n_pairs": 300, "episodes": 2},
+             "bicycle": {"model": "randlov", "steps": 200, "mss": 5},
+             "suite": {"domain": "pendulum", "task": "swingup", "method": "random",
+                       "episodes": 2}}
+    for name, one in PRESETS.items():
+        result, artifacts = one.run(one.config(**small[name]), seed=3)
+        assert tuple(result)[:len(pipeline.RESULT_KEYS)] == pipeline.RESULT_KEYS, name
+        assert result["episodes"][0]["seed"] == 3, name
+        assert (len(artifacts.episodes) == len(result["episodes"])
+                == result["summary"]["episodes"]), name
+        assert (result["utility"] is None) == (artifacts.ranker is None), name
+        json.dumps(result)
+    assert result["task"] == "pendulum/swingup" and result["transitions"] == 0
+    # The bicycle's stored row is the same run: the same steps, the same utility's size.
+    config = BicycleConfig(model="randlov", steps=200, mss=5)
+    result, _ = PRESETS["bicycle"].run(config, seed=4)
+    row = run_once(config, 4)
+    assert row["steps"] == result["episodes"][0]["steps"]
+    assert row["mss_states"] == result["utility"]["states"] == 25
+    assert row["transitions"] == result["transitions"]

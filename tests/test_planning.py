@@ -94,7 +94,7 @@ def test_walker_stand_runs_the_pipeline_with_the_sampling_planner_and_records(tm
     from diva.hooks import hook
     from diva.study.suite import SuiteConfig, suite_run
     from diva.tasks.suite import DECLARED
-    from diva.viz.recording import record_suite
+    from diva.viz.recording import record
 
     assert ("walker", "stand") in DECLARED
     names = hook(tasks.load("walker", "stand").task, "state_names")
@@ -112,7 +112,7 @@ def test_walker_stand_runs_the_pipeline_with_the_sampling_planner_and_records(tm
         assert standing(env.physics)
     (episode,) = artifacts.episodes
     assert episode["actions"].shape == (1000, 6) and result["summary"]["episodes"] == 1
-    path = record_suite(tmp_path / "walker.rrd", result, artifacts)
+    path = record(tmp_path / "walker.rrd", result, artifacts)
     rows: dict = {}
     for chunk in RrdReader(str(path)).store().stream().to_chunks():
         rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows

@@ -32,8 +32,10 @@ def test_the_readme_python_example_runs_as_written(capsys):
     assert "'success_rate': 1.0" in capsys.readouterr().out
 
 
-def test_the_usage_page_python_examples_run_as_written(capsys):
+def test_the_usage_page_python_examples_run_as_written(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # where its recording goes
     assert _run_python_blocks("docs/usage.md") >= 3
+    assert (tmp_path / "bicycle.rrd").stat().st_size > 10_000
     printed = capsys.readouterr().out
     assert "'success_rate': 1.0" in printed and "'steps': 2000" in printed
 

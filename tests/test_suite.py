@@ -128,7 +128,7 @@ def test_cli_suite_json_and_bad_names(cli_error, capsys):
     assert cli.main(["suite", "pendulum", "swingup", "--method", "hand", "--episodes", "1",
                      "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["config"]["suite_task"] == "pendulum/swingup"
+    assert result["task"] == "pendulum/swingup"
     code, err = cli_error(["suite", "cartpole", "swingupp"])
     assert code == 2 and "unknown suite task cartpole/swingupp" in err and err.count("\n") == 1
 

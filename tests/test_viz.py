@@ -6,9 +6,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from diva.study import hill_car
-from diva.study.bicycle import record_run
+from diva.study.bicycle import bicycle_run
 from diva.viz import figures
-from diva.viz.recording import record_hill_car
+from diva.viz.recording import record
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -80,8 +80,8 @@ def test_a_recording_up_to_a_step_keeps_the_whole_runs_layout(hill_car_run, tmp_
 
     monkeypatch.setattr(recording, "_stream", keep)
     result, artifacts = hill_car_run
-    whole = record_hill_car(tmp_path / "whole.rrd", result, artifacts, grid_shape=(8, 12))
-    cut = record_hill_car(tmp_path / "cut.rrd", result, artifacts, grid_shape=(8, 12), upto=5)
+    whole = record(tmp_path / "whole.rrd", result, artifacts, grid_shape=(8, 12))
+    cut = record(tmp_path / "cut.rrd", result, artifacts, grid_shape=(8, 12), upto=5)
     rows, whole_rows = entity_rows(cut), entity_rows(whole)
     assert rows["/episode/0/position"] == 5 + 2  # steps 0..5 and the series' style
     assert rows["/world/car"] == 6 < whole_rows["/world/car"]  # the 3D replay too
@@ -91,7 +91,7 @@ def test_a_recording_up_to_a_step_keeps_the_whole_runs_layout(hill_car_run, tmp_
 
 def test_hill_car_recording_holds_the_expected_entities(hill_car_run, tmp_path):
     result, artifacts = hill_car_run
-    path = record_hill_car(tmp_path / "hill.rrd", result, artifacts, grid_shape=(8, 12))
+    path = record(tmp_path / "hill.rrd", result, artifacts, grid_shape=(8, 12))
     rows = entity_rows(path)
     for entity in ("/config", "/metrics", "/mss", "/phase/utility", "/phase/decisions",
                    "/phase/q_decisions", "/phase/trajectory/0", "/phase/trajectory/1",
@@ -118,7 +118,7 @@ def test_hill_car_recording_shows_every_rank_iterate(tmp_path):
     config = hill_car.HillCarConfig(friction=0.01, mss_length=400, n_pairs=400, episodes=1,
                                     iterations=1, iteration_runs=2, holdout=1)
     result, artifacts = hill_car.hill_car_run(config, record=True)
-    path = record_hill_car(tmp_path / "it.rrd", result, artifacts, grid_shape=(8, 12))
+    path = record(tmp_path / "it.rrd", result, artifacts, grid_shape=(8, 12))
     kinds = archetypes(path)
     for it in artifacts.history:
         assert kinds[f"/iterations/{it.iteration}/utility"] == {"DepthImage"}
@@ -145,7 +145,7 @@ def test_the_bicycle_view_follows_the_frame_over_a_long_ride(tmp_path):
     from diva.study.bicycle import default_variant
 
     config = dataclasses.replace(default_variant("mujoco"), steps=600)
-    path = record_run(config, seed=0, path=tmp_path / "long.rrd")
+    path = record(tmp_path / "long.rrd", *bicycle_run(config, seed=0, record=True))
     frame, follow = translations(path, "/world/frame"), translations(path, "/world/follow")
     assert len(follow) == len(frame) >= 600 - 1 and frame[-1, 0] > 10.0  # it rode away
     for step in (0, len(frame) // 2, len(frame) - 1):  # the view's origin is under it
@@ -164,7 +164,8 @@ def test_the_bicycle_view_follows_the_frame_over_a_long_ride(tmp_path):
 def test_bicycle_recording_replays_the_bodies(tmp_path):
     from diva.study.bicycle import BicycleConfig
 
-    path = record_run(BicycleConfig(model="mujoco", steps=60), seed=0, path=tmp_path / "b.rrd")
+    path = record(tmp_path / "b.rrd", *bicycle_run(BicycleConfig(model="mujoco", steps=60),
+                                                   seed=0, record=True))
     rows = entity_rows(path)
     for body in ("frame", "rear_wheel", "front_wheel", "fork", "rider"):
         assert rows[f"/world/{body}"] >= 40  # a pose per step, up to the fall or the limit
@@ -176,6 +177,29 @@ def test_bicycle_recording_replays_the_bodies(tmp_path):
     assert len(geoms) >= 8 and any("Cylinders3D" in kinds[g] or "Ellipsoids3D" in kinds[g]
                                    for g in geoms)  # the wheels
     assert kinds["/world"] >= {"ViewCoordinates"}
+
+
+def test_randlov_recording_draws_the_state_without_bodies(tmp_path):
+    from diva.study.bicycle import default_variant
+
+    result, artifacts = bicycle_run(default_variant("randlov", steps=50, mss=5), seed=1,
+                                    record=True)
+    (episode,) = artifacts.episodes
+    assert artifacts.env is None and "poses" not in episode
+    rows = entity_rows(record(tmp_path / "r.rrd", result, artifacts))
+    assert rows["/bicycle/tilt"] == len(episode["states"]) + 1  # plus its style row
+    assert "/bicycle/utility" in rows and not any(e.startswith("/world/") for e in rows)
+
+
+def test_the_recorder_refuses_a_run_without_states(hill_car_run, tmp_path):
+    from diva.errors import InvalidInputError
+
+    result, _ = hill_car_run
+    _, unrecorded = hill_car.hill_car_run(hill_car.HillCarConfig(
+        friction=0.01, mss_length=300, n_pairs=300, episodes=1))
+    with pytest.raises(InvalidInputError, match="record=True"):
+        record(tmp_path / "none.rrd", result, unrecorded)
+    assert not (tmp_path / "none.rrd").exists()
 
 
 def test_friction_sweep_figure_data_and_png(tmp_path):
@@ -219,12 +243,11 @@ def test_hill_car_panels_figure(hill_car_run, tmp_path):
 
 def test_suite_recording_holds_states_and_the_utility_field(tmp_path):
     from diva.study.suite import paper_config, suite_run
-    from diva.viz.recording import record_suite
 
     config = paper_config(episodes=1, mss_length=300, push_length=100, n_pairs=500, hold=1,
                          starts="hanging")
     result, artifacts = suite_run(config, record=True)
-    path = record_suite(tmp_path / "suite.rrd", result, artifacts, grid_shape=(10, 10))
+    path = record(tmp_path / "suite.rrd", result, artifacts, grid_shape=(10, 10))
     rows = entity_rows(path)
     for entity in ("/config", "/metrics", "/phase/utility", "/phase/mss",
                    "/phase/trajectory/0", "/episode/0/action"):

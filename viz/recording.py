@@ -45,6 +45,7 @@ import rerun.blueprint as rrb
 from matplotlib import colormaps
 
 from diva.errors import InvalidInputError
+from diva.tasks.randlov import DT as RANDLOV_DT
 from diva.viz.scene import log_body_poses, log_model, time_indexes
 
 ACTION_RGB = {"backward": (31, 119, 180), "neutral": (44, 160, 44), "forward": (214, 39, 40)}
@@ -333,14 +334,39 @@ def _until(episodes: list[dict], upto: int | None) -> list[dict]:
             for e in episodes]
 
 
-def record_hill_car(path, result: dict, artifacts, grid_shape=(60, 90),
-                    upto: int | None = None, tab: str = TABS[0]) -> Path:
-    """Writes the hill-car recording of a `hill_car_run(..., record=True)` result and
-    artifacts (with `upto`, the episodes' steps up to that one only, the layout and the
-    fields as for the whole run: the viewer, which opens on the last step, shows step
-    `upto`; with rank iteration, `tab` is the tab of `TABS` the viewer opens on)."""
+def record(path, result: dict, artifacts, grid_shape: tuple[int, int] | None = None,
+           upto: int | None = None, tab: str = TABS[0]) -> Path:
+    """Writes the recording of a preset's run (`diva.study.presets`: its ``run(config,
+    record=True)`` returns `result` and `artifacts`) to `path`, laid out for its task:
+    the hill car's phase plane, the bicycle's balance state (3D on MuJoCo), a suite
+    task's body and a slice of U.
+
+    Args:
+      grid_shape: rows and columns of the utility field (None: the task's own).
+      upto: the episodes' steps up to that one only, the layout and the fields as for the
+        whole run (the viewer, which opens on the last step, shows step `upto`).
+      tab: with rank iteration, the tab of `TABS` the viewer opens on (the hill car's).
+    """
     if tab not in TABS:
         raise InvalidInputError(f"tab must be one of {TABS}, got {tab!r}")
+    if not artifacts.episodes or "states" not in artifacts.episodes[0]:
+        raise InvalidInputError("nothing to record: run the preset with record=True")
+    task = result["task"]
+    if task == "hill_car/reach_top":
+        if artifacts.ranker is None:
+            raise InvalidInputError("the hill car's recording draws the utility: record a "
+                                    "DIVA run, not a yardstick")
+        return _record_hill_car(path, result, artifacts, grid_shape or (60, 90), upto, tab)
+    if task == "bicycle/balance":
+        return _record_bicycle(path, result, artifacts, upto)
+    return _record_suite(path, result, artifacts, grid_shape or (90, 90), upto)
+
+
+def _config_text(result: dict) -> dict:
+    return {"task": result["task"], **result["config"]}
+
+
+def _record_hill_car(path, result: dict, artifacts, grid_shape, upto, tab) -> Path:
     history = getattr(artifacts, "history", None)
     shown = artifacts.episodes[:SHOWN]
     states = np.concatenate([e["states"] for e in shown]) if shown else np.zeros((0, 2))
@@ -360,7 +386,7 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape, upto) -> None:
     env, ranker = artifacts.env, artifacts.ranker
     names = list(env.task.actions)
     history = getattr(artifacts, "history", None)
-    _text(recording, result["config"], result["summary"])
+    _text(recording, _config_text(result), result["summary"])
     model = env.physics.model.ptr
     log_model(recording, model)
     low, high = env.task.state_bounds()
@@ -412,10 +438,8 @@ def _log_hill_car(recording, result: dict, artifacts, grid_shape, upto) -> None:
         log_body_poses(recording, model, *poses_from_states(env, episodes[0]["states"]), dt)
 
 
-def record_suite(path, result: dict, artifacts, grid_shape=(90, 90),
-                 upto: int | None = None) -> Path:
-    """Writes the recording of a `diva.study.suite.suite_run(..., record=True)` result
-    (`upto` as for `record_hill_car`): the body in 3D, framed by the model's extent; per
+def _record_suite(path, result: dict, artifacts, grid_shape, upto) -> Path:
+    """A suite task's recording: the body in 3D, framed by the model's extent; per
     episode U(s_t), the return so far and the planner's best predicted score per
     decision; the state's positions and velocities (named), the controls; and a 2-D slice
     of U through the first episode's states over two components (`slice_components`)."""
@@ -432,7 +456,7 @@ def record_suite(path, result: dict, artifacts, grid_shape=(90, 90),
     phase = None if pair is None else (
         "utility, MSS, episodes" if len(names) == 2 else
         f"U over {names[pair[0]]} x {names[pair[1]]}, the rest at episode 0's mean state")
-    blueprint = _blueprint(result["config"]["suite_task"], phase,
+    blueprint = _blueprint(result["task"], phase,
                            _suite_series(env, artifacts, action_names, derived),
                            eye=_framing(env.physics.model.ptr))
     with _stream(path, "diva_suite", blueprint) as recording:
@@ -568,7 +592,7 @@ def _log_suite(recording, result: dict, artifacts, derived, bounds, pair, grid_s
     from diva.hooks import hook
 
     env, ranker = artifacts.env, artifacts.ranker
-    _text(recording, result["config"], result["summary"])
+    _text(recording, _config_text(result), result["summary"])
     model = env.physics.model.ptr
     log_model(recording, model)
     names = _state_names(env, artifacts.episodes)
@@ -624,28 +648,35 @@ _BICYCLE_STATES = ("handlebar", "tilt", "handlebar_rate", "tilt_rate")
 
 
 def _bicycle_actions(config: dict | None) -> tuple[str, ...]:
-    from diva.tasks.bicycle import action_table  # the run's table: the paper's 5 or 9
+    from diva.tasks.bicycle import control_table  # the run's table: the paper's 5 or 9
 
-    return tuple(action_table((config or {}).get("actions", "5"), 0.0))
+    return tuple(control_table((config or {}).get("actions", "5"), 0.0))
 
 
-def record_bicycle(path, env, poses: tuple[np.ndarray, np.ndarray], states: np.ndarray,
-                   actions: np.ndarray, utility=None, config: dict | None = None,
-                   upto: int | None = None) -> Path:
-    """Writes a MuJoCo bicycle recording: every body's pose per step (`poses`: positions
-    ``(T, nbody, 3)`` and quaternions ``(T, nbody, 4)`` as `bicycle_poses` returns them)
-    over the model's geoms, the balance state and actions over time, and a utility slice
-    (`upto` as for `record_hill_car`)."""
-    blueprint = _bicycle_blueprint(True, _bicycle_actions(config), states)
+def _record_bicycle(path, result: dict, artifacts, upto) -> Path:
+    """A bicycle recording: on MuJoCo every body's pose per step (the episode's
+    ``poses``) over the model's geoms; on either model the balance state and actions
+    over time, and a slice of U."""
+    (episode,) = artifacts.episodes
+    states, actions, poses = episode["states"], episode["actions"], episode.get("poses")
     if upto is not None:
         end = upto + 1
-        poses, states, actions = (poses[0][:end], poses[1][:end]), states[:end], actions[:end]
+        states, actions = states[:end], actions[:end]
+        poses = None if poses is None else (poses[0][:end], poses[1][:end])
+    env = artifacts.env
+    dt = env.control_timestep() if env is not None else RANDLOV_DT
+    ranker = artifacts.ranker
+    blueprint = _bicycle_blueprint(poses is not None, _bicycle_actions(result["config"]),
+                                   states)
     with _stream(path, "diva_bicycle", blueprint) as recording:
-        _log_bicycle(recording, states, actions, env.control_timestep(), utility, config)
-        model = env.physics.model.ptr
-        log_model(recording, model)
-        log_body_poses(recording, model, *poses, env.control_timestep())
-        log_follow(recording, model, poses[0], env.control_timestep())
+        _log_bicycle(recording, states, actions, dt,
+                     None if ranker is None else ranker.decision_function,
+                     {**_config_text(result), "seed": episode["seed"]})
+        if poses is not None:
+            model = env.physics.model.ptr
+            log_model(recording, model)
+            log_body_poses(recording, model, *poses, dt)
+            log_follow(recording, model, poses[0], dt)
     return Path(path)
 
 
@@ -661,15 +692,6 @@ def log_follow(recording, model, positions: np.ndarray, dt: float) -> None:
     ground[:, 2] = 0.0
     recording.send_columns(FOLLOW, indexes=time_indexes(len(positions), dt),
                            columns=rr.Transform3D.columns(translation=ground))
-
-
-def record_states(path, states: np.ndarray, actions: np.ndarray, dt: float, utility=None,
-                  config: dict | None = None) -> Path:
-    """A bicycle recording without 3D bodies (e.g. Randløv's analytic model)."""
-    blueprint = _bicycle_blueprint(False, _bicycle_actions(config), states)
-    with _stream(path, "diva_bicycle", blueprint) as recording:
-        _log_bicycle(recording, states, actions, dt, utility, config)
-    return Path(path)
 
 
 def _bicycle_blueprint(scene: bool, actions: tuple[str, ...],
@@ -708,27 +730,3 @@ def _log_bicycle(recording, states, actions, dt, utility, config) -> None:
         _field(recording, values, ("tilt_rate", "tilt"), entity="bicycle/utility")
         log_axes(recording, "bicycle/utility", grid, ("tilt (rad)", "tilt rate (rad/s)"),
                  values, ticks=3)  # a small view: 5 labels per axis ran together
-
-
-def bicycle_poses(env, policy, steps: int, seed: int = 0):
-    """Runs `policy` on the MuJoCo bicycle for up to `steps`, returning every body's poses
-    ``(positions (T, nbody, 3), quaternions (T, nbody, 4))``, the balance states and the
-    actions of every step."""
-    from diva.actions import action_table
-
-    _, controls = action_table(env)
-    model, data = env.physics.model.ptr, env.physics.data.ptr
-    env.task.random.seed(seed)
-    time_step = env.reset()
-    positions, quaternions, states, actions = [], [], [], []
-    for _ in range(steps):
-        mujoco.mj_kinematics(model, data)  # poses of the current state (docs/facts.md)
-        positions.append(data.xpos.copy())
-        quaternions.append(data.xquat.copy())
-        states.append(env.task.state_vector(env.physics))
-        if time_step.last():
-            break
-        action = int(policy(time_step))
-        actions.append(action)
-        time_step = env.step(controls[action])
-    return (np.array(positions), np.array(quaternions)), np.array(states), np.array(actions)

@@ -15,6 +15,13 @@ from diva.study import DIVA_METHODS, flag_name
 from diva.study.hill_car import HillCarConfig, hill_car_run
 
 
+def write_recording(path, result: dict, artifacts) -> None:
+    """`--rrd PATH`: the run's recording (`diva.viz.recording.record`)."""
+    from diva.viz.recording import record as record_run
+
+    record_run(path, result, artifacts)
+
+
 def _run_hill_car(config: HillCarConfig, args) -> int:
     config.validate()
     if args.rrd is not None:
@@ -29,12 +36,7 @@ def _run_hill_car(config: HillCarConfig, args) -> int:
     result["timings"]["wall_s"] = time.perf_counter() - start
     emit(result, args, _print_hill_car)
 
-    def write():
-        from diva.viz.recording import record_hill_car
-
-        record_hill_car(args.rrd, result, artifacts)
-
-    return record(args, write)
+    return record(args, lambda: write_recording(args.rrd, result, artifacts))
 
 
 def demo(args) -> int:
@@ -54,7 +56,7 @@ def _hill_car_config(args) -> HillCarConfig:
 def _print_hill_car(result: dict) -> None:
     config = result["config"]
     if config["method"] not in DIVA_METHODS:
-        print(_baseline_line(result) + f" on {config['task']}, friction {config['friction']}")
+        print(_baseline_line(result) + f" on {result['task']}, friction {config['friction']}")
     else:
         _print_hill_car_utility(result)
     _print_hill_car_episodes(result)
@@ -76,7 +78,7 @@ def _baseline_line(result: dict) -> str:
 def _print_hill_car_utility(result: dict) -> None:
     config = result["config"]
     kind = "model-based" if config["method"] == "diva" else "model-free"
-    print(f"DIVA ({kind}) on {config['task']}, friction {config['friction']}: "
+    print(f"DIVA ({kind}) on {result['task']}, friction {config['friction']}: "
           f"one {config['mss_length']}-state MSS from the goal ({config['behaviour']} action), "
           f"{'RankSVM' if config['ranker'] == 'exact' else 'FastRankSVM'} "
           f"gamma={config['gamma']} C={config['C']} on "
@@ -107,9 +109,9 @@ def bicycle(args) -> int:
     config = dataclasses.replace(base, model=args.model, **changes)
     config.validate()
     if args.rrd is not None:
-        if config.method != "diva":
-            raise InvalidInputError("--rrd records model-based bicycle runs only (--method "
-                                    f"diva), not method {config.method!r}")
+        if config.method not in DIVA_METHODS:
+            raise InvalidInputError(f"--rrd records DIVA's runs (--method "
+                                    f"{' or '.join(DIVA_METHODS)}), not method {config.method!r}")
         check_output_file("--rrd", args.rrd)
     echo(f"bicycle ({config.model}), {args.runs} run(s) of up to {config.steps} steps ...")
     result = run_many(config, args.runs, seed=args.seed, n_jobs=args.jobs,
@@ -117,10 +119,10 @@ def bicycle(args) -> int:
     result["config"]["recipe"] = args.recipe
     emit(result, args, lambda result: _print_bicycle(result, config))
 
-    def write():
-        from diva.study.bicycle import record_run
+    def write():  # run seed `--seed` again (the runs ran in worker processes), recorded
+        from diva.study.bicycle import bicycle_run
 
-        record_run(config, args.seed, args.rrd)
+        write_recording(args.rrd, *bicycle_run(config, args.seed, record=True))
 
     return record(args, write)
 
@@ -185,12 +187,7 @@ def suite(args) -> int:
                                   env=env)
     emit(result, args, lambda result: _print_suite(result, config))
 
-    def write():
-        from diva.viz.recording import record_suite
-
-        record_suite(args.rrd, result, artifacts)
-
-    return record(args, write)
+    return record(args, lambda: write_recording(args.rrd, result, artifacts))
 
 
 def _print_suite(result: dict, config) -> None:

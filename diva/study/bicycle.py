@@ -9,14 +9,15 @@ Randløv's analytic equations, `diva.tasks.randlov`). `BicycleConfig()` is the p
 (docs/bicycle.md), `model_free_variant(model)` its model-free one.
 
 Public pieces for benchmarks and recordings: `start_sampler`, `sample_sequences`,
-`bicycle_ranker`, `learn` (-> `Learned`), `fit_qutility`, `run_once`, `run_many`,
-`record_run`.
+`bicycle_ranker`, `learn` (-> `Learned`), `fit_qutility`, `bicycle_run` (the preset's
+run: result and artifacts), `run_once` (one stored row), `run_many`.
 """
 
 import dataclasses
 import math
 import time
 
+import mujoco
 import numpy as np
 from joblib import delayed
 from tqdm.auto import tqdm
@@ -26,7 +27,7 @@ from diva.actions import reflected_actions
 from diva.baselines.steering import SteeringController
 from diva.checks import check_int, check_real
 from diva.errors import InvalidInputError
-from diva.evaluation import evaluate
+from diva.evaluation import evaluate, summarize
 from diva.features import FeatureUtility, feature_indices, select_symmetry
 from diva.iteration import Iterate, IterationSettings, Run
 from diva.lookahead import GreedyPolicy, LookAhead
@@ -81,8 +82,8 @@ from diva.tasks.bicycle import (
     STATE_NAMES,
     SYMMETRY,
     WithRider,
-    action_table,
     check_timestep,
+    control_table,
     rider_start,
     rider_state_vector,
 )
@@ -171,7 +172,7 @@ class BicycleConfig:
     def validate(self) -> None:
         """Raises `InvalidInputError` naming the first bad field."""
         validate_fields(self)
-        actions = action_table(self.actions, 0.0)
+        actions = control_table(self.actions, 0.0)
         behaviour_index(self.behaviour, tuple(actions))
         # The look-ahead's size by the planning section's one rule: the actions in the
         # chosen table, depth and hold, and the physics steps of each control step
@@ -199,7 +200,7 @@ class BicycleConfig:
         if self.method == "diva-mf":
             self.model_free.check_pairs()
         if self.method == "diva-mf" and self.q_pairs == "same-state":
-            n = len(action_table(self.actions, 0.0))
+            n = len(control_table(self.actions, 0.0))
             states, most = self.transitions // n, self.transitions // n * n * (n - 1) // 2
             if states < 1 or self.pairs > most:
                 raise InvalidInputError(
@@ -426,7 +427,7 @@ class BicycleTask(pipeline.Task):
     def qutility_data(self, model_free):
         c = self.config
         transitions = self.transitions(model_free)
-        controls = action_table(c.actions, drive=0.0)
+        controls = control_table(c.actions, drive=0.0)
         features = None
         if c.q_features is not None:
             features = feature_indices(STATE_NAMES, c.q_features).tolist()
@@ -443,7 +444,7 @@ class BicycleTask(pipeline.Task):
     def qutility_pairs(self, model_free, transitions):
         if model_free.q_pairs == "close":
             return None
-        n = len(action_table(self.config.actions, 0.0))
+        n = len(control_table(self.config.actions, 0.0))
         return same_state_pairs(len(transitions) // n, n, model_free.pairs, self.rng)
 
     def greedy_runner(self, utility):
@@ -456,10 +457,6 @@ class BicycleTask(pipeline.Task):
         variant, or each action held `q_hold` steps); with same-state pairs, every action
         held `q_hold` steps from each of ``transitions // n_actions`` states drawn in the
         box (`diva.qutility.branch_transitions`)."""
-        raise NotImplementedError
-
-    def record(self, utility, path, meta: dict) -> str:
-        """Writes a rerun recording of the greedy balance episode on `utility`."""
         raise NotImplementedError
 
 
@@ -533,21 +530,36 @@ class MuJoCoBicycleTask(BicycleTask):
                         starts=leans)
 
     def episodes(self, policy, record, progress):
-        (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed)
+        poses = []  # with `record`: every body's pose before each decision, and at the end
+        (episode,) = evaluate(self.env, policy, episodes=1, seed=self.seed, record=record,
+                              on_step=(lambda env, _: poses.append(body_poses(env)))
+                              if record else None)
         steps = min(episode["steps"], self.config.steps)
-        return [{"steps": steps, "success": episode["success"] and steps >= self.config.steps}]
+        done = {"seed": self.seed, "steps": steps,
+                "success": episode["success"] and steps >= self.config.steps}
+        if record:
+            poses.append(body_poses(self.env))
+            positions, quaternions = (np.array(p) for p in zip(*poses, strict=True))
+            done |= {"states": episode["states"], "actions": episode["actions"],
+                     "poses": (positions, quaternions)}
+        return [done]
 
-    def record(self, utility, path, meta: dict) -> str:
-        """Writes a rerun recording of the greedy balance episode on `utility` to `path`:
-        the 3D replay, the balance state and the actions."""
-        from diva.viz.recording import bicycle_poses, record_bicycle
 
-        policy = GreedyPolicy(self.env, utility, depth=self.config.depth,
-                              hold=self.config.hold)
-        poses, states, actions = bicycle_poses(self.env, policy, self.config.steps,
-                                               seed=self.seed)
-        return str(record_bicycle(path, self.env, poses, states, actions,
-                                  utility.decision_function, meta))
+def body_poses(env) -> tuple[np.ndarray, np.ndarray]:
+    """Every body's position ``(nbody, 3)`` and quaternion ``(nbody, 4)`` in `env` now
+    (kinematics of the current state: the physics itself is not changed)."""
+    model, data = env.physics.model.ptr, env.physics.data.ptr
+    mujoco.mj_kinematics(model, data)
+    return data.xpos.copy(), data.xquat.copy()
+
+
+@dataclasses.dataclass
+class RandlovPolicy:
+    """What a balance episode on Randløv's equations acts on (`randlov_episode`): greedy
+    over `qutility` if given, else the look-ahead over `utility` on a noiseless copy."""
+
+    utility: object
+    qutility: object = None
 
 
 class RandlovTask(BicycleTask):
@@ -595,22 +607,14 @@ class RandlovTask(BicycleTask):
                                       exact=exact)
 
     def policy(self, utility, qutility, planning):
-        return utility, qutility  # what `randlov_episode` acts on
+        return RandlovPolicy(utility, qutility)
 
     def episodes(self, policy, record, progress):
-        utility, qutility = policy
-        _, actions = randlov_episode(self.config, utility, self.seed, qutility)
+        states, actions = randlov_episode(self.config, policy.utility, self.seed,
+                                          policy.qutility)
         steps = len(actions)
-        return [{"steps": steps, "success": steps >= self.config.steps}]
-
-    def record(self, utility, path, meta: dict) -> str:
-        """Writes a rerun recording of the greedy balance episode on `utility` to `path`:
-        the balance state and the actions."""
-        from diva.viz.recording import record_states
-
-        states, actions = randlov_episode(self.config, utility, self.seed)
-        return str(record_states(path, states, actions, RANDLOV_DT,
-                                 utility.decision_function, meta))
+        done = {"seed": self.seed, "steps": steps, "success": steps >= self.config.steps}
+        return [done | {"states": states, "actions": actions} if record else done]
 
 
 def bicycle_task(config: BicycleConfig, seed: int, rng=None, env=None,
@@ -680,39 +684,52 @@ def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
                             learned.sequences, stop=stop, progress=progress)
 
 
-def run_once(config: BicycleConfig, seed: int) -> dict:
-    """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright."""
+TASK = "bicycle/balance"
+
+
+def _outcome(config: BicycleConfig, seed: int, record: bool = False,
+             progress: bool = False) -> tuple[BicycleTask, pipeline.Outcome]:
     config.validate()
-    out = pipeline.run(bicycle_task(config, seed), method=config.method,
-                       ranking=config.ranking, planning=config.planning,
-                       iteration=config.iteration, model_free=config.model_free,
-                       drex=config.drex)
-    learned, (episode,) = out.learned, out.episodes
-    extra = dict(learned.record)
-    if out.qutility is not None:
-        extra["pair_sampling"] = out.qutility.pair_stats_
-    extra["support_vectors"] = len(getattr(learned.ranker, "dual_coef_", ()))
+    task = bicycle_task(config, seed)
+    return task, pipeline.run(task, method=config.method, ranking=config.ranking,
+                              planning=config.planning, iteration=config.iteration,
+                              model_free=config.model_free, drex=config.drex, record=record,
+                              progress=progress)
+
+
+def _result(config: BicycleConfig, out: pipeline.Outcome) -> dict:
+    truth = (label_truthfulness(out.learned.sequences)  # of the MSS: D-REX's rollouts
+             if config.method in DIVA_METHODS else None)  # and the yardsticks have none
+    return pipeline.result(TASK, dataclasses.asdict(config), out, ("seed", "steps", "success"),
+                           summarize(out.episodes) | {"label_truthfulness": truth})
+
+
+def bicycle_run(config: BicycleConfig, seed: int = 0, *, record: bool = False,
+                progress: bool = False) -> tuple[dict, pipeline.Artifacts]:
+    """One run: learn a utility from fresh MSS (seeded by `seed`), balance from upright.
+
+    Returns ``(result, artifacts)`` as `diva.study.hill_car.hill_car_run` does (one
+    episode; the summary adds the MSS's label truthfulness); with `record`, the episode
+    holds its states and actions and, on MuJoCo, every body's poses (``poses``)."""
+    task, out = _outcome(config, seed, record, progress)
+    return _result(config, out), pipeline.artifacts(task, out)
+
+
+def run_once(config: BicycleConfig, seed: int) -> dict:
+    """One run of `bicycle_run` as one flat row (the stored bicycle rows' fields): seed,
+    steps, success, the method's records, the plain ranker's support states, MSS states,
+    label truthfulness, transitions, seconds learning and balancing."""
+    _, out = _outcome(config, seed)
+    result = _result(config, out)
+    (episode,) = result["episodes"]
     return {"seed": int(seed), "steps": int(episode["steps"]),
-            "success": bool(episode["success"]), **extra,
-            "mss_states": int(sum(len(s) for s in learned.sequences)),
-            # Of the MSS: D-REX's rollouts and the yardsticks have none.
-            "label_truthfulness": (label_truthfulness(learned.sequences)
-                                   if config.method in DIVA_METHODS else None),
+            "success": bool(episode["success"]),
+            **{k: v for k, v in result.items() if k not in pipeline.RESULT_KEYS},
+            "support_vectors": len(getattr(out.learned.ranker, "dual_coef_", ())),
+            "mss_states": int(sum(len(s) for s in out.learned.sequences)),
+            "label_truthfulness": result["summary"]["label_truthfulness"],
             "transitions": out.transitions,
             "learn_s": out.timings["learn_s"], "balance_s": out.timings["evaluate_s"]}
-
-
-def record_run(config: BicycleConfig, seed: int, path) -> str:
-    """Reruns run `seed` (the same utility) and writes a rerun recording of its episode:
-    a 3D replay on the MuJoCo model, the balance state and actions on either model."""
-    config.validate()
-    if config.method != "diva":
-        raise InvalidInputError("--rrd records model-based bicycle runs only (method 'diva'), "
-                                f"got method {config.method!r}")
-    task = bicycle_task(config, seed)
-    chosen = pipeline.learn(task, config.ranking, config.iteration).chosen
-    meta = {"task": "bicycle/balance", **dataclasses.asdict(config), "seed": seed}
-    return task.record(chosen, path, meta)
 
 
 def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,
@@ -728,7 +745,7 @@ def run_many(config: BicycleConfig, runs: int, seed: int = 0, n_jobs: int = -1,
                          leave=False))
     steps = [e["steps"] for e in episodes]
     return {
-        "config": {"task": "bicycle/balance", "method": "diva", **dataclasses.asdict(config)},
+        "task": TASK, "config": dataclasses.asdict(config),
         "episodes": episodes,
         "summary": {
             "runs": runs,

@@ -157,41 +157,32 @@ def learn_hill_car_utility(env, config: HillCarConfig,
     return learned.ranker, learned.sequences
 
 
-def hill_car_run(config: HillCarConfig, progress: bool = False,
-                 record: bool = False) -> tuple[dict, pipeline.Artifacts]:
-    """Learns a utility and evaluates the greedy policy.
+TASK = "hill_car/reach_top"
 
-    Returns ``(result, artifacts)``: the JSON-ready result ``{"config", "episodes",
-    "summary", "timings", "utility"}`` and the `diva.study.pipeline.Artifacts` behind it;
-    with `record`, the artifacts' episodes hold their states and actions.
+
+def hill_car_run(config: HillCarConfig, seed: int | None = None, *, record: bool = False,
+                 progress: bool = False) -> tuple[dict, pipeline.Artifacts]:
+    """Learns a utility and evaluates the greedy policy (`seed`: instead of
+    `config.seed`).
+
+    Returns ``(result, artifacts)``: the JSON-ready result (`diva.study.pipeline.result`:
+    ``{"task", "config", "episodes", "summary", "timings", "utility", "transitions"}``)
+    and the `diva.study.pipeline.Artifacts` behind it; with `record`, the artifacts'
+    episodes hold their states and actions.
     """
+    if seed is not None:
+        config = dataclasses.replace(config, seed=seed)
     config.validate()
     task = HillCarTask(config)
     out = pipeline.run(task, method=config.method, ranking=config.ranking,
                        planning=config.planning, iteration=config.iteration,
                        model_free=config.model_free, drex=config.drex, record=record,
                        progress=progress)
-    learned, ranker = out.learned, out.learned.chosen
-    extra = {k: v for k, v in learned.record.items() if k != "transitions"}
-    if out.qutility is not None:
-        extra = {"pair_sampling": out.qutility.pair_stats_}
-    episodes = out.episodes
-    result = {
-        "config": {"task": "hill_car/reach_top", **dataclasses.asdict(config)},
-        "episodes": [{k: e[k] for k in ("seed", "steps", "success", "return")}
-                     for e in episodes],
-        "summary": summarize(episodes),
-        "timings": out.timings,
-        "utility": None if ranker is None else {
-            "support_vectors": len(getattr(ranker, "dual_coef_", ())),
-            "constraints": ranker.n_constraints_},
-        "transitions": out.transitions,
-        **extra,
-    }
-    return result, pipeline.Artifacts(task.env, ranker, learned.sequences, episodes,
-                                    out.policy, learned.history)
+    result = pipeline.result(TASK, dataclasses.asdict(config), out,
+                             ("seed", "steps", "success", "return"), summarize(out.episodes))
+    return result, pipeline.artifacts(task, out)
 
 
 def run_hill_car(config: HillCarConfig, progress: bool = False) -> dict:
     """The JSON-ready result of `hill_car_run` (without its artifacts)."""
-    return hill_car_run(config, progress)[0]
+    return hill_car_run(config, progress=progress)[0]

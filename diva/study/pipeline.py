@@ -35,7 +35,7 @@ from diva.iteration import (
 from diva.lookahead import GreedyPolicy
 from diva.planning import SamplingPlanner
 from diva.qutility import QPolicy, Qutility
-from diva.study import ITERATION_SEED, YARDSTICKS
+from diva.study import DIVA_METHODS, ITERATION_SEED
 from diva.study.sections import Drex, Iteration, ModelFree, Planning, Ranking
 
 
@@ -331,11 +331,11 @@ def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,
         drex: Drex | None = None, record: bool = False, progress: bool = False) -> Outcome:
     """The whole pipeline on `task`: `learn`, then (``method="diva-mf"``) the Qutility,
     the policy, and its evaluation episodes (with their states if `record`). Method
-    ``"drex"`` learns D-REX's reward instead of U (`learn_drex`) and plans on it; a
-    yardstick (``"hand"``, ``"reward"``, ``"random"``: `Task.yardstick`) learns
-    nothing."""
+    ``"drex"`` learns D-REX's reward instead of U (`learn_drex`) and plans on it; any
+    other method is a yardstick (``"hand"``, ``"reward"``, ``"random"``...:
+    `Task.yardstick`) and learns nothing."""
     t0 = time.perf_counter()
-    if method in YARDSTICKS:
+    if method not in (*DIVA_METHODS, "drex"):
         learned = Learned([], None, None, None, None, {}, 0, 0.0)
         policy, qutility = task.yardstick(method, planning), None
         transitions = 0
@@ -358,3 +358,45 @@ def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,
     return Outcome(learned, qutility, policy, episodes,
                    {"utility_s": learned.utility_s, "learn_s": t1 - t0,
                     "evaluate_s": t2 - t1}, transitions)
+
+
+# The keys every preset's result holds (`result`), in this order; a method adds its own
+# after them: rank iteration's record, D-REX's, the Qutility's pair statistics.
+RESULT_KEYS = ("task", "config", "episodes", "summary", "timings", "utility", "transitions")
+
+
+def utility_record(learned: Learned) -> dict | None:
+    """What the utility acted on was ranked from: its sequences (the MSS, or D-REX's
+    rollouts) and their states, its constraints and support states (0 for the
+    linear-time ranker); None for a yardstick, which has none."""
+    chosen = learned.chosen
+    if chosen is None:
+        return None
+    inner = chosen.utility if isinstance(chosen, FeatureUtility) else chosen
+    return {"sequences": len(learned.sequences),
+            "states": int(sum(len(s) for s in learned.sequences)),
+            "constraints": int(chosen.n_constraints_),
+            "support_vectors": len(getattr(inner, "dual_coef_", ()))}
+
+
+def result(task: str, config: dict, outcome: Outcome, episode_keys: tuple[str, ...],
+           summary: dict) -> dict:
+    """A preset's JSON-ready result of `outcome` (the schema every preset shares):
+    ``task`` (its name), ``config`` (its fields), ``episodes`` (`episode_keys` of each),
+    ``summary``, ``timings`` (seconds per stage), ``utility`` (`utility_record`),
+    ``transitions`` (control steps learned from), then the method's own records."""
+    learned = outcome.learned
+    extra = {k: v for k, v in learned.record.items() if k != "transitions"}
+    if outcome.qutility is not None:
+        extra["pair_sampling"] = outcome.qutility.pair_stats_
+    return {"task": task, "config": config,
+            "episodes": [{k: e[k] for k in episode_keys} for e in outcome.episodes],
+            "summary": summary, "timings": dict(outcome.timings),
+            "utility": utility_record(learned), "transitions": outcome.transitions, **extra}
+
+
+def artifacts(task: Task, outcome: Outcome) -> Artifacts:
+    """The `Artifacts` of `outcome` on `task` (what a recording draws)."""
+    learned = outcome.learned
+    return Artifacts(task.env, learned.chosen, learned.sequences, outcome.episodes,
+                     outcome.policy, learned.history)

@@ -11,7 +11,6 @@ hand-made `EnergyPumpLQR` runs on the same actions as the reference (``method="h
 
 import dataclasses
 import math
-import time
 
 import numpy as np
 from dm_control.rl import control
@@ -411,6 +410,9 @@ class SuiteTask(pipeline.Task):
             return EnergyPumpLQR(env)
         return yardstick(env, dataclasses.replace(self.config, method="reward"))
 
+    def yardstick(self, method, planning):
+        return yardstick(self.env, dataclasses.replace(self.config, method=method))
+
     def episodes(self, policy, record, progress):
         c = self.config
         starts = (None if c.starts == "suite"
@@ -523,42 +525,25 @@ def learn_suite(config: SuiteConfig, env=None) -> SuiteAgent:
     return SuiteAgent(config, env, learned.sequences, learned.utility)
 
 
-def suite_run(config: SuiteConfig, progress: bool = False, record: bool = False,
-              env=None) -> tuple[dict, pipeline.Artifacts]:
-    """Learns a utility on the suite task of `config` and evaluates the greedy policy (or
-    runs a yardstick). `env`: the environment `make_suite_env(config)` built, if the
-    caller has it (else it is built here). Returns ``(result, artifacts)``; the result is
-    JSON-ready: ``{"config", "episodes", "summary", "timings", "utility"}``."""
+def suite_run(config: SuiteConfig, seed: int | None = None, *, record: bool = False,
+              progress: bool = False, env=None) -> tuple[dict, pipeline.Artifacts]:
+    """Learns a utility on the suite task of `config` and evaluates its planner, or runs a
+    yardstick (`seed`: instead of `config.seed`). `env`: the environment
+    `make_suite_env(config)` built, if the caller has it (else it is built here).
+    Returns ``(result, artifacts)`` as `diva.study.hill_car.hill_car_run` does; the
+    result's task is the config's name (``cartpole/balance``, or the user's factory)."""
+    if seed is not None:
+        config = dataclasses.replace(config, seed=seed)
     if env is None:
         env = make_suite_env(config)
     task = SuiteTask(config, env)
-    if config.method in ("diva", "drex"):
-        out = pipeline.run(task, method=config.method, ranking=config.ranking,
-                           planning=config.planning, iteration=config.iteration,
-                           drex=config.drex, record=record, progress=progress)
-        learned, episodes, policy = out.learned, out.episodes, out.policy
-        ranker, sequences, history = learned.chosen, learned.sequences, learned.history
-        extra = {"transitions": learned.transitions, **learned.record}
-        timings = {"learn_s": out.timings["learn_s"], "evaluate_s": out.timings["evaluate_s"]}
-    else:
-        ranker, sequences, history, extra = None, [], None, {}
-        t0 = time.perf_counter()
-        policy = yardstick(env, config)
-        t1 = time.perf_counter()
-        episodes = task.episodes(policy, record, progress)
-        timings = {"learn_s": t1 - t0, "evaluate_s": time.perf_counter() - t1}
-    result = {
-        # A user environment's result carries no suite domain and task (unread defaults).
-        "config": {"suite_task": config.name,
-                   **{k: v for k, v in dataclasses.asdict(config).items()
-                      if not (config.env and k in ("domain", "task"))}},
-        "episodes": [{k: e[k] for k in ("seed", "steps", "success", "reached",
-                                        "first_success", "return")} for e in episodes],
-        "summary": summarize_suite(episodes),
-        "timings": timings,
-        "utility": None if ranker is None else {
-            "sequences": len(sequences), "states": int(sum(len(s) for s in sequences)),
-            "constraints": ranker.n_constraints_},
-        **extra,
-    }
-    return result, pipeline.Artifacts(env, ranker, sequences, episodes, policy, history)
+    out = pipeline.run(task, method=config.method, ranking=config.ranking,
+                       planning=config.planning, iteration=config.iteration,
+                       drex=config.drex, record=record, progress=progress)
+    # A user environment's result carries no suite domain and task (unread defaults).
+    fields = {k: v for k, v in dataclasses.asdict(config).items()
+              if not (config.env and k in ("domain", "task"))}
+    result = pipeline.result(config.name, fields, out,
+                             ("seed", "steps", "success", "reached", "first_success",
+                              "return"), summarize_suite(out.episodes))
+    return result, pipeline.artifacts(task, out)

@@ -111,16 +111,21 @@ def data_figure(context: Context) -> list[str]:
 def trajectory_figure(context: Context) -> list[str]:
     """`TRAJECTORY_FIGURE`: the first steps of run seed 0 of the MuJoCo default from upright
     (learned and run afresh)."""
+    import dataclasses
+
+    from diva.evaluation import evaluate
     from diva.lookahead import GreedyPolicy
-    from diva.study.bicycle import default_variant, learn
+    from diva.study.bicycle import default_variant, learn, make_env
     from diva.viz import figures
-    from diva.viz.recording import bicycle_poses
 
     steps = sizes(context.protocol).trajectory_steps
     config = default_variant("mujoco")
     learned = learn(config, seed=0)
-    policy = GreedyPolicy(learned.env, learned.utility, depth=config.depth, hold=config.hold)
-    _, states, _ = bicycle_poses(learned.env, policy, steps, seed=0)
+    # The balance episode of run seed 0, cut at `steps` by its environment's time limit.
+    env = make_env(dataclasses.replace(config, steps=steps), seed=0)
+    policy = GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
+    (episode,) = evaluate(env, policy, seed=0, record=True)
+    states = episode["states"][:steps + 1]
     dt = learned.env.control_timestep()
     return [str(figures.bicycle_trajectory(
         states, dt, context.out / TRAJECTORY_FIGURE, "MuJoCo bicycle, default DIVA variant "

@@ -54,11 +54,11 @@ def same_state_run(seed: int, exact: bool, along_falls: bool | None, steps: int,
     from diva.actions import reflected_actions
     from diva.qutility import Qutility, branch_transitions, model_based_agreement, same_state_pairs
     from diva.study.bicycle import fit_qutility, learn, randlov_episode, start_sampler
-    from diva.tasks.bicycle import CONTROL_SYMMETRY, SYMMETRY, action_table
+    from diva.tasks.bicycle import CONTROL_SYMMETRY, SYMMETRY, control_table
     from diva.tasks.randlov import RandlovBicycle
 
     config = _config(steps)
-    controls = np.array(list(action_table(config.actions, drive=0.0).values()))
+    controls = np.array(list(control_table(config.actions, drive=0.0).values()))
     learned = learn(config, seed)
     if along_falls is None:
         qutility = fit_qutility(config, learned.utility, learned.rng)
