@@ -3,11 +3,11 @@
     python benchmarks/bicycle_model.py > docs/bicycle_model.md
 """
 
-import platform
 import sys
 
 import mujoco
 import numpy as np
+from page import header  # benchmarks/: the import path
 
 import diva
 from diva import tasks
@@ -85,10 +85,9 @@ def contact_quality(seconds=300.0):
 
 def main():
     out = sys.stdout.write
-    out("# The MuJoCo bicycle beside Randløv's equations\n\n")
-    out(f"Made by `python benchmarks/bicycle_model.py > docs/bicycle_model.md` (mujoco "
-        f"{mujoco.__version__}, {platform.machine()}). Model `models/bicycle.xml`, task "
-        "`diva.tasks.bicycle`; reference `diva.tasks.randlov`.\n\n")
+    out(header("The MuJoCo bicycle beside Randløv's equations", "docs/bicycle_model.md",
+               "Model `models/bicycle.xml`, task `diva.tasks.bicycle`; reference "
+               "`diva.tasks.randlov`."))
     out("## Steering response: T = +2 N m held from upright at 10 km/h (noise off)\n\n")
     out("| steps | MuJoCo θ (rad) | MuJoCo ω (rad) | Randløv θ (rad) | Randløv ω (rad) |\n"
         "|---|---|---|---|---|\n")

@@ -12,17 +12,17 @@ timestep, so only the physics differs. Per timestep:
   seed) replayed open loop, tilt and handlebar apart from the 2 ms trajectory;
 - a closed-loop episode of `--seconds` (seed 0): balanced or not, the deepest tyre
   penetration, the largest sideways slip of the rear contact.
-The speed of each timestep is measured by `benchmarks/bicycle_speed.py --timestep`
+The speed of each timestep is measured by `benchmarks/lookahead.py --task bicycle --timestep`
 (docs/PERFORMANCE.md).
 """
 
 import argparse
 import math
-import platform
 import time
 
 import mujoco
 import numpy as np
+from page import header  # benchmarks/: the import path
 
 import diva
 from diva import tasks
@@ -123,10 +123,8 @@ def main():
             f"{apart[one_s, 0]:.2e} / {apart[n - 1, 0]:.2e} | "
             f"{'yes' if run['balanced'] else 'no'} ({len(run['actions']):,} steps) | "
             f"{run['penetration'] * 1000:.2f} | {run['slip'] * 1000:.1f} |\n")
-    print("# Bicycle: larger physics timesteps\n")
-    print(f"Made by `python benchmarks/bicycle_timestep.py --timesteps {args.timesteps} "
-          f"--seconds {args.seconds:g}` on {platform.machine()}, "
-          f"mujoco {mujoco.__version__}. One utility (the MuJoCo default variant's, run "
+    print(header("Bicycle: larger physics timesteps", "docs/bicycle_timestep.md")
+          + "One utility (the MuJoCo default variant's, run "
           "seed 0, learned at 2 ms) plans at every timestep; the model's timestep is "
           "2 ms. Leaves: from 200 states of the 2 ms episode, every action held 5 control "
           "steps (the default look-ahead), the largest error against the 2 ms leaves and "

@@ -17,13 +17,14 @@ import argparse
 import heapq
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
+
+from page import header  # benchmarks/: the import path
 
 from diva.study.experiments import FULL
 from diva.study.experiments.bicycle import SWEEP as BICYCLE_SWEEP
@@ -73,9 +74,8 @@ def main() -> None:
     args = parser.parse_args()
     costs = run_costs(args.db)
     out = sys.stdout.write
-    out(f"# Distributed runs\n\nMade by `python benchmarks/distributed.py` on "
-        f"{platform.machine()} with {os.cpu_count()} cores.\n\n"
-        f"## The full protocol on N machines\n\n"
+    out(header("Distributed runs", "docs/distributed.md")
+        + f"## The full protocol on N machines\n\n"
         f"The wall time stored with each of the full protocol's {len(costs):,} runs in "
         f"`docs/results.sqlite` (`diva reproduce`), each measured with two workers on a "
         f"2-core machine by the code of the commit that ran it (the earlier runs by slower "

@@ -6,11 +6,10 @@ Prints a markdown report; every number in docs/hill_car_calibration.md comes fro
 """
 
 import math
-import platform
 import sys
 
-import mujoco
 import numpy as np
+from page import header  # benchmarks/: the import path
 
 import diva
 from diva import tasks
@@ -105,10 +104,9 @@ def main():
     env = env_at(0.0)
     gear = float(env.physics.model.actuator_gear[0, 0])
     out = sys.stdout.write
-    out("# Hill-car calibration\n\n")
-    out("Made by `python benchmarks/hill_car_calibration.py > docs/hill_car_calibration.md` "
-        f"(mujoco {mujoco.__version__}, {platform.machine()}). Model: `models/hill_car.xml`; "
-        "control step 0.03 s = 15 physics steps of 2 ms, implicitfast.\n\n")
+    out(header("Hill-car calibration", "docs/hill_car_calibration.md",
+               "Model: `models/hill_car.xml`; control step 0.03 s = 15 physics steps of "
+               "2 ms, implicitfast."))
     rms, worst = track_fit(env)
     out("## Track\n\n")
     out(f"Quartic fit to 0.1 sin(3x) m on [-1.2, 0.6] m: RMS error {100 * rms:.1f} % of the "

@@ -16,12 +16,12 @@ machine picks its own kernels.
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 from pathlib import Path
 
-from performance import leaf_changes, run_results  # benchmarks/: the import path
+from page import header  # benchmarks/: the import path
+from performance import leaf_changes, run_results
 from physics_floor import DOCS_STORE, classes
 
 HERE = Path(__file__).resolve().parent
@@ -110,11 +110,10 @@ def main() -> None:
         table.append(f"| {name} | {env} | {agree} of {len(fresh)} |")
     alike = sum(all(r[label] == reruns[0][label] for r in reruns) for label in reruns[0])
     out = sys.stdout.write
-    out("# Stored runs under each kernel family\n\n"
-        "Made by `python benchmarks/kernel_agreement.py` on "
-        f"{platform.machine()}, {os.cpu_count()} cores (CPU flags: "
-        f"{'avx512f' if 'avx512f' in _cpu_flags() else 'no avx512f'}, "
-        f"{'avx2' if 'avx2' in _cpu_flags() else 'no avx2'}). Seed 0 of one class per "
+    out(header("Stored runs under each kernel family", "docs/kernel_agreement.md",
+               f"CPU flags: {'avx512f' if 'avx512f' in _cpu_flags() else 'no avx512f'}, "
+               f"{'avx2' if 'avx2' in _cpu_flags() else 'no avx2'}.")
+        + "Seed 0 of one class per "
         "method of the full protocol (each sweep method at friction 0.01, every class of "
         "the bicycle table), rerun in a fresh process under each setting and compared "
         "with its row in `docs/results.sqlite` (every metric but the timings). The rows "

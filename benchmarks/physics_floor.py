@@ -17,8 +17,6 @@ class whose runs differ in what they do (not only in how long) is estimated less
 import argparse
 import functools
 import json
-import os
-import platform
 import sys
 import time
 from collections import defaultdict
@@ -26,7 +24,8 @@ from pathlib import Path
 
 import mujoco
 import mujoco.rollout
-from performance import leaf_changes, run_results  # benchmarks/: the import path
+from page import header  # benchmarks/: the import path
+from performance import leaf_changes, run_results
 
 from diva.study.experiments import FULL
 from diva.study.experiments.bicycle import SWEEP as BICYCLE_SWEEP
@@ -147,20 +146,19 @@ def main() -> None:
     oracle_wall, oracle_physics = time.perf_counter() - start, clock.seconds - before
     n_oracle = len(FULL.frictions)
     out = sys.stdout.write
-    out(f"# The physics floor of `diva reproduce`\n\n"
-        f"Made by `python benchmarks/physics_floor.py` on {platform.machine()} with "
-        f"{os.cpu_count()} cores, mujoco {mujoco.__version__}. What the full protocol's runs "
-        f"cost against the raw physics inside them: seed 0 of every class of run rerun in "
-        f"one process, one at a time, with a clock around each physics call (`mj_step`, "
-        f"`mj_forward`, `mujoco.rollout` with its Python wrapper, the Randløv bicycle's "
-        f"Euler step). A class's cost in the protocol is the stored wall time of all its "
-        f"runs (`docs/results.sqlite`, two workers) scaled by its sample's fresh ÷ stored "
-        f"time; its physics is that cost times the sample's physics share. The machine's "
-        f"speed drifts between runs, so each number is one measurement.\n\n"
-        f"## Each class (seed 0)\n\n"
-        f"| part | class | runs | sample wall s | sample physics s | wall ÷ physics | "
-        f"results as stored | stored wall s (all runs) | estimated wall s | physics s |\n"
-        f"|---|---|---|---|---|---|---|---|---|---|\n")
+    out(header("The physics floor of `diva reproduce`", "docs/physics_floor.md")
+        + "What the full protocol's runs cost against the raw physics inside them: seed 0 "
+        "of every class of run rerun in "
+        "one process, one at a time, with a clock around each physics call (`mj_step`, "
+        "`mj_forward`, `mujoco.rollout` with its Python wrapper, the Randløv bicycle's "
+        "Euler step). A class's cost in the protocol is the stored wall time of all its "
+        "runs (`docs/results.sqlite`, two workers) scaled by its sample's fresh ÷ stored "
+        "time; its physics is that cost times the sample's physics share. The machine's "
+        "speed drifts between runs, so each number is one measurement.\n\n"
+        "## Each class (seed 0)\n\n"
+        "| part | class | runs | sample wall s | sample physics s | wall ÷ physics | "
+        "results as stored | stored wall s (all runs) | estimated wall s | physics s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n")
     out("".join(lines))
     out(f"\n{same} of {len(lines)} samples give their stored results"
         + (": the others differ in (stored -> this run)\n\n" + "\n".join(differing) + "\n\n"

@@ -8,13 +8,12 @@ samples x horizon physics steps through `mujoco.rollout` alone, split into rollo
 vectors and utility, for 0 (the calling thread), 1 and 2 rollout threads.
 """
 
-import os
-import platform
 import sys
 import time
 
 import mujoco
 import numpy as np
+from page import header  # benchmarks/: the import path
 
 from diva.planning import SamplingPlanner
 from diva.study import pipeline
@@ -54,10 +53,8 @@ def main() -> None:
                     f"{decision / physics:.2f} | {1 / decision:.0f} |\n")
         planner.close()
     sys.stdout.write(
-        "# What a planning step costs\n\n"
-        "Made by `python benchmarks/planner_cost.py > docs/planner_cost.md` on "
-        f"{platform.machine()} with {os.cpu_count()} cores (Python "
-        f"{platform.python_version()}, MuJoCo {mujoco.__version__}). Cartpole swingup, the "
+        header("What a planning step costs", "docs/planner_cost.md")
+        + "Cartpole swingup, the "
         f"planner's default sizes ({planner.samples} plans x {planner.horizon} control "
         "steps, scored by U at the end), the falls recipe's utility learned at seed 100 "
         "(its support vectors scored on the leaves). *Rollout*: the one `mujoco.rollout` "

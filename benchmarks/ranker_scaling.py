@@ -7,12 +7,11 @@ pairs of it). Kendall τ against the exact ranker fitted on 2,000 pairs (the def
 over a 30 x 30 (position, speed) grid; policy: greedy depth 1, 20 valley starts.
 """
 
-import os
-import platform
 import sys
 import time
 
 import numpy as np
+from page import header  # benchmarks/: the import path
 
 import diva
 from diva import tasks
@@ -46,12 +45,10 @@ def main():
         rows.append((kind, ranker.n_constraints_, fit, tau, s))
         print(f"{kind} {ranker.n_constraints_}: {fit:.2f} s", file=sys.stderr)
     out = sys.stdout.write
-    out("# Ranker scaling\n\n"
-        f"Made by `python benchmarks/ranker_scaling.py > docs/ranker_scaling.md` "
-        f"({platform.machine()}, {os.cpu_count()} cores, one used). Both rankers: γ 1, C 10, "
-        "states scaled "
-        "to [0, 1]; FastRankSVM: 300 Nyström components, squared hinge, L-BFGS.\n\n"
-        "| ranker | constraints | fit s | Kendall τ vs exact (2,000) | goal (20) | "
+    out(header("Ranker scaling", "docs/ranker_scaling.md",
+               "One core used. Both rankers: γ 1, C 10, states scaled to [0, 1]; "
+               "FastRankSVM: 300 Nyström components, squared hinge, L-BFGS.")
+        + "| ranker | constraints | fit s | Kendall τ vs exact (2,000) | goal (20) | "
         "median steps |\n|---|---|---|---|---|---|\n")
     for kind, count, fit, tau, s in rows:
         median = "-" if s["median_steps"] is None else f"{s['median_steps']:g}"

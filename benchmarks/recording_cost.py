@@ -3,7 +3,6 @@
     python benchmarks/recording_cost.py > docs/recording_cost.md
 """
 
-import platform
 import sys
 import tempfile
 import time
@@ -11,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
+from page import header  # benchmarks/: the import path
 
 from diva import tasks
 from diva.study.hill_car import HillCarConfig, hill_car_run, run_hill_car
@@ -60,10 +60,9 @@ def main():
                   Artifacts(env, _Utility(), [], [episode], None))
     bike_write = time.perf_counter() - start
 
-    out("# What recording costs\n\n"
-        f"Made by `python benchmarks/recording_cost.py > docs/recording_cost.md` "
-        f"({platform.machine()}, rerun-sdk {rr.__version__}).\n\n"
-        "| run | without recording | with recording |\n|---|---|---|\n"
+    out(header("What recording costs", "docs/recording_cost.md",
+               f"rerun-sdk {rr.__version__}.")
+        + "| run | without recording | with recording |\n|---|---|---|\n"
         f"| `diva demo` (hill car, 20 episodes) | {plain:.2f} s | {run:.2f} s run + "
         f"{write:.2f} s to write `{path.name}` ({path.stat().st_size / 1e3:.0f} kB), of which "
         f"{decisions:.2f} s compute the 60 x 90 decision map (5,400 look-ahead decisions) |\n"

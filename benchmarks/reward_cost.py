@@ -11,12 +11,11 @@ at its end) each decide from the same 200 states of one episode, in turns of 20 
 planner. The goal: the reward planner at most 1.5x DIVA's time per decision.
 """
 
-import os
-import platform
 import sys
 import time
 
 import numpy as np
+from page import header  # benchmarks/: the import path
 
 from diva.study.suite import learn_suite, recipe_config
 
@@ -82,12 +81,9 @@ def main() -> None:
         lines.append(f"| {domain}/{task} | {horizon} | {diva_ms:.2f} | {reward_ms:.2f} | "
                      f"{ratio:.2f} |")
     sys.stdout.write(
-        "# The reward planner's cost per decision, beside DIVA's\n\n"
-        "Made by `python benchmarks/reward_cost.py`. " + __doc__.split("\n\n", 2)[2].strip()
-        .replace("\n", " ") + "\n\n" + "\n".join(lines) + "\n\n"
-        f"At most {GOAL}x on {met} of {len(TASKS)} tasks.\n\n"
-        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-        f"{platform.python_version()}.\n")
+        header("The reward planner's cost per decision, beside DIVA's", "docs/reward_cost.md",
+               __doc__.split("\n\n", 2)[2].replace("\n", " "))
+        + "\n".join(lines) + f"\n\nAt most {GOAL}x on {met} of {len(TASKS)} tasks.\n")
 
 
 if __name__ == "__main__":

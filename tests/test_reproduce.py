@@ -108,6 +108,12 @@ def test_quick_writes_every_table_and_figure_and_reruns_from_the_store(tmp_path,
     assert (out / "figures" / "fig2_friction.md").read_text() == fig2
     assert (out / "reproduce_bicycle.md").read_text() == bicycle
     assert (out / "drex.md").read_text() == drex
+    # Several experiments, in the order given, once each; no summary page for a part.
+    (out / "reproduce.md").unlink()
+    some = _reproduce(capsys, out, "--experiment", "oracle", "--experiment", "hill-car",
+                      "--experiment", "oracle")
+    assert list(some["wall_s"]) == ["oracle", "oracle page", "hill car", "hill car page"]
+    assert "summary" not in some["files"] and not (out / "reproduce.md").exists()
 
 
 def test_bicycle_jobs_have_one_key_per_row_and_seed():

@@ -250,7 +250,7 @@ def reproduce(args) -> int:
         for name, seconds in result["wall_s"].items():
             print(f"{name:{width}s} {seconds:7.0f} s")
         where = (f"summary: {result['files']['summary']}" if "summary" in result["files"]
-                 else f"experiment {args.experiment}")
+                 else "experiment " + ", ".join(args.experiment))
         print(f"{'total':{width}s} {result['total_s']:7.0f} s; pages in {args.out} ({where})")
     return 0
 

@@ -301,9 +301,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "writes the pages. Runs already in --db are not run again, whichever "
                     "experiment stored them. --quick: the same parts on a few runs (a smoke "
                     "test, minutes).")
-    reproduce.add_argument("--experiment", choices=tuple(EXPERIMENTS),
-                           help="run only this experiment and write only its pages "
-                                "(default: all, and the summary page reproduce.md)")
+    reproduce.add_argument("--experiment", choices=tuple(EXPERIMENTS), action="append",
+                           help="run only this experiment and write only its pages; "
+                                "repeat it for several, run in the order given (default: "
+                                "all, and the summary page reproduce.md)")
     reproduce.add_argument("--list", action="store_true",
                            help="print every experiment with its question, pages and "
                                 "stored rows, and exit (nothing is run or written)")

@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from diva.checks import check_output_folder
@@ -28,14 +28,17 @@ from diva.study.runs.store import ResultStore, check_existing_store
 def reproduce(out="docs", db=None, quick: bool = False, n_jobs: int = -1,
               backend: str = "local", address: str | None = None,
               progress: bool = False, echo: Callable[[str], None] | None = None,
-              experiment: str | None = None) -> dict:
+              experiment: str | Sequence[str] | None = None) -> dict:
     """Runs every experiment of the registry (`diva.study.experiments.EXPERIMENTS`), or
-    only `experiment`, into `out` (the store: `db`, default ``out/results.sqlite``);
-    returns the wall time of each part and the files written. The summary page
-    (``reproduce.md``) is written by a run of them all."""
+    only `experiment` (a name, or several, run in the order given), into `out` (the store:
+    `db`, default ``out/results.sqlite``); returns the wall time of each part and the
+    files written. The summary page (``reproduce.md``) is written by a run of them all."""
     from diva.study.experiments import EXPERIMENTS, FULL, QUICK, Context, find
 
-    chosen = list(EXPERIMENTS.values()) if experiment is None else [find(experiment)]
+    if isinstance(experiment, str):
+        experiment = [experiment]
+    chosen = (list(EXPERIMENTS.values()) if experiment is None
+              else [find(name) for name in dict.fromkeys(experiment)])
     protocol = QUICK if quick else FULL
     out = check_output_folder("--out", out)  # the text itself: '' is no folder, Path('') is
     if backend == "ray" and address:
