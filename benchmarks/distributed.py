@@ -79,8 +79,8 @@ def main() -> None:
         f"The wall time stored with each of the full protocol's {len(costs):,} runs in "
         f"`docs/results.sqlite` (`diva reproduce`), each measured with two workers on a "
         f"2-core machine by the code of the commit that ran it (the earlier runs by slower "
-        f"code: `docs/PERFORMANCE.md` compares them with a fresh run of the same runs, per "
-        f"method), summed per part:\n\n"
+        f"code, on a slower machine: `docs/physics_floor.md` scales each class to this "
+        f"code), summed per part:\n\n"
         f"| sweep | method | runs | wall s summed | longest run s |\n|---|---|---|---|---|\n")
     groups = defaultdict(list)
     for sweep, method, wall in costs:
@@ -103,14 +103,13 @@ def main() -> None:
         bound = max(total / workers, longest)
         out(f"| {n} | {workers} | {span:.0f} | {bound:.0f} | {span / 60:.1f} |\n")
     out(f"\nOn one 2-core machine the runs alone take {makespan(walls, 2) / 60:.0f} min by "
-        f"these costs (the fresh reproduction of `docs/PERFORMANCE.md`, newer code, ran the "
-        f"sweep and the bicycle table in less: its part table). From "
+        f"these costs (this code on this machine, estimated class by class: "
+        f"`docs/physics_floor.md`). From "
         f"{total / longest / WORKERS_PER_MACHINE:.0f} machines on, the longest run "
         f"({longest:.0f} s, {slowest[0]} {slowest[1]}) bounds the runs' wall time; what is "
         f"left is the part no backend spreads: Fig. 1 and the oracle's solves in the "
-        f"report, which run on the machine that drives the reproduction (their times from "
-        f"an empty store: `docs/PERFORMANCE.md`; the pages take seconds on a filled "
-        f"store).\n")
+        f"report, which run on the machine that drives the reproduction (the oracle's: "
+        f"`docs/physics_floor.md`; the pages take seconds on a filled store).\n")
     if args.no_ray:
         return
     local, ray = timed_quick("local"), timed_quick("ray")
@@ -122,8 +121,7 @@ def main() -> None:
         f"\n\n| backend | wall s |\n|---|---|\n| local (joblib) | {local:.1f} |\n"
         f"| ray (local instance) | {ray:.1f} |\n\n"
         f"Ray takes {ray - local:.0f} s more on this protocol, whose runs last seconds. "
-        f"The full protocol on Ray was not timed here (about an hour per backend on this "
-        f"machine).\n")
+        "The full protocol on Ray was not timed here.\n")
     print(json.dumps({"local_s": local, "ray_s": ray}), file=sys.stderr)
 
 

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from page import header  # benchmarks/: the import path
-from performance import leaf_changes, run_results
+from performance import result_changes, run_results
 from physics_floor import DOCS_STORE, classes
 
 HERE = Path(__file__).resolve().parent
@@ -87,7 +87,7 @@ def main() -> None:
     if args.child:
         child(args.db)
         return
-    stored = {label: run_results(row["metrics"]) for label, _, row in sample(args.db)}
+    stored = {label: row["metrics"] for label, _, row in sample(args.db)}
     clean = {k: v for k, v in os.environ.items()
              if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
     table, notes, reruns = [], [], []
@@ -101,7 +101,7 @@ def main() -> None:
         reruns.append(fresh)
         agree = 0
         for label, results in fresh.items():
-            changed = leaf_changes(stored[label], results)
+            changed = result_changes(stored[label], results)
             agree += not changed
             for metric, a, b in changed:
                 moved.setdefault(metric.split(".")[0], set()).add(label)

@@ -135,6 +135,13 @@ def run_results(metrics: dict) -> dict:
     return {k: v for k, v in metrics.items() if not k.endswith("_s")}
 
 
+def result_changes(stored: dict, fresh: dict) -> list[tuple[str, object, object]]:
+    """`leaf_changes` of a fresh run's results against its stored row's, over the metrics
+    the row holds: a metric the run reports since the row was stored is not compared."""
+    stored = run_results(stored)
+    return leaf_changes(stored, {k: v for k, v in run_results(fresh).items() if k in stored})
+
+
 def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
     """Per (sweep, method), the committed store's runs against `fresh`'s (a `diva
     reproduce` from an empty store on this code): runs, wall s summed before and after,
@@ -159,11 +166,10 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
         part[0] += 1
         part[1] += old["metrics"]["wall_s"]
         part[2] += new["metrics"]["wall_s"]
-        same = run_results(old["metrics"]) == run_results(new["metrics"])
-        part[3] += same
-        if not same:
-            changes = ", ".join(f"{name} {a!r} -> {b!r}" for name, a, b in leaf_changes(
-                run_results(old["metrics"]), run_results(new["metrics"])))
+        changed = result_changes(old["metrics"], new["metrics"])
+        part[3] += not changed
+        if changed:
+            changes = ", ".join(f"{name} {a!r} -> {b!r}" for name, a, b in changed)
             where = f"friction {old['friction']} " if key[0] == "friction" else ""
             differing.append(f"{key[0]} {key[1]} {where}seed {key[3]}: {changes}")
     return [(*k, *v) for k, v in sorted(table.items())], differing
@@ -237,6 +243,21 @@ def reproduce_rows(path: Path | None) -> tuple[str, float | None]:
             + f"| total | {done['total_s']:.0f} |\n"), done["total_s"]
 
 
+def bicycle_bound(b: dict) -> str:
+    """What the raw physics alone leaves of the 15-s bicycle goal."""
+    bound = b["raw_mj_step_us"] / 1e6 * 30000
+    physics = (f"The bicycle's bound alone is {bound:.1f} s per 30,000 steps "
+               f"({b['physics_steps_per_decision']} physics steps of "
+               f"{1000 * b['timestep_s']:g} ms per decision)")
+    if bound >= 15:
+        return (physics + ": no look-ahead overhead cut reaches 15 s; only fewer physics "
+                "steps would (a larger timestep, with the fidelity check the timestep "
+                "needs, or a shorter hold).\n\n")
+    return (physics + f": the episode's {b['episode_s'] - bound:.1f} s above it are the "
+            "look-ahead's overhead and the real steps, what a cut to 15 s has to take "
+            "from.\n\n")
+
+
 def goal(met: bool) -> str:
     return "met" if met else "**not met**"
 
@@ -294,12 +315,13 @@ def main():
     hill_utility = h["utility_us"] / h["raw_mj_step_us"]
     out = sys.stdout.write
     out(header("Performance", "docs/PERFORMANCE.md",
-               "In one run: every before/after pair below was measured side by side (the hill "
-        f"car's look-ahead and SARSA(λ): each variant's best of {ROUNDS} runs taken in turn, "
-        "as this machine's speed drifts between runs). Every speed "
-        "change keeps results bit-identical by seed (`tests/test_speed.py`, "
-        "`tests/test_lockstep.py`, `tests/test_sarsa.py`; the stored runs against a fresh "
-        "reproduction: the last section)."))
+               "In one run: every before/after pair below was measured side by side (the "
+               f"hill car's look-ahead and SARSA(λ): each variant's best of {ROUNDS} runs "
+               "taken in turn, as this machine's speed drifts between runs). Every speed "
+               "change keeps results bit-identical by seed (`tests/test_speed.py`, "
+               "`tests/test_lockstep.py`, `tests/test_sarsa.py`"
+               + ("; the stored runs against a fresh reproduction: the last section)."
+                  if args.fresh_db else ").")))
     out("## Goals\n\n| goal | measured | |\n|---|---|---|\n")
     if total is None:
         out(f"| the paper's protocol from an empty store ≤ {FLOOR_GOAL:g}x its physics floor "
@@ -381,10 +403,7 @@ def main():
         f"{b['decision_us']:.0f} | {b['decisions_per_s']:.0f} | "
         f"{b['raw_mj_step_us']:.0f} | {b['ratio_to_raw_mj_step']:.2f} | "
         f"{b['utility_us']:.0f} | `python benchmarks/lookahead.py --task bicycle` |\n\n"
-        f"The bicycle's bound alone is {b['raw_mj_step_us'] / 1e6 * 30000:.0f} s "
-        "per 30,000 steps: with 125 physics steps of 2 ms per decision, no look-ahead "
-        "overhead cut reaches 15 s; only fewer physics steps would (a larger timestep, with "
-        "the fidelity check the timestep needs, or a shorter hold).\n\n")
+        + bicycle_bound(b))
     out("## Larger physics timesteps on the MuJoCo bicycle (not the default)\n\n"
         "The same utility and look-ahead with the model's 2 ms timestep replaced (the "
         "utility learned at 2 ms); what a larger timestep changes in the physics: "

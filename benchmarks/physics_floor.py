@@ -25,7 +25,7 @@ from pathlib import Path
 import mujoco
 import mujoco.rollout
 from page import header  # benchmarks/: the import path
-from performance import leaf_changes, run_results
+from performance import result_changes
 
 from diva.study.experiments import FULL
 from diva.study.experiments.bicycle import SWEEP as BICYCLE_SWEEP
@@ -34,7 +34,7 @@ from diva.study.runs.store import ResultStore
 
 DOCS_STORE = Path(__file__).resolve().parent.parent / "docs" / "results.sqlite"
 WORKERS = 2  # the local backend's workers on a 2-core machine
-GOAL_S = 20 * 60  # the issue's goal for `diva reproduce` from an empty store
+FLOOR_GOAL = 1.5  # the protocol from an empty store, at most this many times its physics
 
 
 class PhysicsClock:
@@ -67,9 +67,6 @@ class PhysicsClock:
         RandlovBicycle._euler = self.wrap(RandlovBicycle._euler)
 
 
-def results(metrics: dict) -> dict:
-    """A run's results (`run_results`) as the store holds them (JSON)."""
-    return run_results(json.loads(json.dumps(metrics)))
 
 
 def sampled(clock: PhysicsClock, job) -> tuple[float, float, dict]:
@@ -121,10 +118,11 @@ def main() -> None:
     for part, label, job, rows in tqdm(work, desc="samples", file=sys.stderr):
         wall, physics, metrics = sampled(clock, job)
         stored0 = next(r for r in rows if r["seed"] == 0)
-        identical = results(metrics) == results(stored0["metrics"])
+        # As the store holds them (JSON).
+        changes = result_changes(stored0["metrics"], json.loads(json.dumps(metrics)))
+        identical = not changes
         same += identical
         if not identical:
-            changes = leaf_changes(results(stored0["metrics"]), results(metrics))
             differing.append(f"- {part}, {label}: " + ", ".join(
                 f"{name} {a!r} -> {b!r}" for name, a, b in changes))
         stored = sum(r["metrics"]["wall_s"] for r in rows)
@@ -195,15 +193,17 @@ def main() -> None:
     total_floor += oracle_floor
     out(f"On {WORKERS} workers: about **{total_cost / 60:.0f} min** estimated for this code "
         f"(Fig. 1's seconds aside), against a physics floor of **{total_floor / 60:.0f} min**"
-        f" — the runs' physics alone, with every other cost at zero. The goal of "
-        f"{GOAL_S // 60} min is {GOAL_S / total_floor:.2f}x the floor: it leaves "
-        f"{GOAL_S - total_floor:.0f} s for everything that is not physics.\n")
+        f" — the runs' physics alone, with every other cost at zero: "
+        f"{total_cost / total_floor:.2f}x the floor. The goal (`docs/PERFORMANCE.md`, "
+        f"measured there from an empty store) is {FLOOR_GOAL:g}x: "
+        f"{FLOOR_GOAL * total_floor / 60:.0f} min, {(FLOOR_GOAL - 1) * total_floor:.0f} s "
+        "for everything that is not physics.\n")
     sarsa = methods[("sweep", "sarsa")]
     out(f"\nThe samples ran one at a time with the other core idle, the stored runs two "
         f"at a time: the floor is the physics as measured alone. SARSA(λ)'s "
         f"stored runs took {sarsa[1]:.0f} s and hold {sarsa[3]:.0f} s of physics: a change "
-        f"that keeps the physics gains at most {sarsa[1] / sarsa[3]:.1f}x over them (the "
-        f"goal in `docs/PERFORMANCE.md` is 5x). Only less physics (fewer or cheaper "
+        f"that keeps the physics gains at most {sarsa[1] / sarsa[3]:.1f}x over them. Only "
+        f"less physics (fewer or cheaper "
         f"steps, e.g. the bicycle's 5 ms timestep of `docs/bicycle_timestep_balance.md`) "
         f"moves the floor.\n")
     print(json.dumps({"estimated_s": total_cost, "floor_s": total_floor}), file=sys.stderr)

@@ -54,9 +54,14 @@ def main():
         median = "-" if s["median_steps"] is None else f"{s['median_steps']:g}"
         out(f"| {kind} | {count:,} | {fit:.2f} | {tau:.3f} | "
             f"{round(s['success_rate'] * 20)}/20 | {median} |\n")
+    same = next(tau for kind, count, _, tau, _ in rows if kind == "fast" and count == 2000)
     out("\nThe exact ranker stops at 6,000 constraints (its (2p)² Gram matrix); the fast one "
         "is linear in the constraints: one L-BFGS evaluation costs O(states x components + "
-        "constraints).\n")
+        "constraints).\n\n"
+        "(τ falls as the constraints grow partly because the reference itself is fitted on "
+        "2,000 pairs: more constraints change the fitted ordering, not only its "
+        "approximation. At 2,000 constraints, where both rankers fit the same data, "
+        f"τ = {same:.3f}.)\n")
 
 
 if __name__ == "__main__":
