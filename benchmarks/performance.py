@@ -1,7 +1,7 @@
 """Regenerates docs/PERFORMANCE.md: every speed change timed before/after in one run.
 
-    python benchmarks/performance.py [--reproduce-json FILE --fresh-db DB] \
-        > docs/PERFORMANCE.md
+    python benchmarks/performance.py [--reproduce-json FILE --fresh-db DB
+                                      --ray-json FILE --rerun-json FILE] > docs/PERFORMANCE.md
 
 Runs, on an otherwise idle machine: benchmarks/lookahead.py on the hill car and the
 bicycle with and without `--plain` (the tree walk against the batched `mujoco.rollout`
@@ -15,7 +15,9 @@ The paper's protocol's wall time: `--reproduce-json` takes what `diva reproduce
 --experiment friction --experiment bicycle --out EMPTY --json` printed
 (from an empty store), measured against its physics floor (benchmarks/physics_floor.py
 is run too, 15 minutes more); `--fresh-db` that run's database: each of its runs against
-the same run in docs/results.sqlite (identical results? how much faster?).
+the same run in docs/results.sqlite (identical results? how much faster?); `--ray-json`
+the same protocol from another empty store on `--backend ray`, `--rerun-json` the
+protocol run again on the filled store.
 """
 
 import argparse
@@ -276,6 +278,10 @@ def main():
                         help="the --json output of the paper's protocol from an empty store")
     parser.add_argument("--fresh-db", type=Path,
                         help="that run's results.sqlite: its runs against docs/results.sqlite")
+    parser.add_argument("--ray-json", type=Path,
+                        help="the same protocol from an empty store with --backend ray")
+    parser.add_argument("--rerun-json", type=Path,
+                        help="the same protocol again on the filled store (--json)")
     args = parser.parse_args()
     from diva.study import oracle
 
@@ -331,6 +337,14 @@ def main():
         out(f"| the paper's protocol from an empty store ≤ {FLOOR_GOAL:g}x its physics floor "
             f"| {total / 60:.0f} min against {floor / 60:.0f} min ({total / floor:.2f}x) | "
             f"{goal(total <= FLOOR_GOAL * floor)} |\n")
+    ray_table, ray_total = reproduce_rows(args.ray_json)
+    if ray_total is not None:
+        out(f"| (no goal) the same on Ray, two local workers | {ray_total / 60:.0f} min "
+            f"({ray_total / floor:.2f}x the floor) | |\n")
+    if args.rerun_json is not None:
+        rerun = reproduce_rows(args.rerun_json)[1]
+        out(f"| a rerun of it on the filled store ≤ 60 s | {rerun:.0f} s | "
+            f"{goal(rerun <= 60)} |\n")
     for method in ("sarsa", "diva-iter"):
         if ("friction", method) in speedups:
             out(f"| (no goal) the sweep's {method} runs, stored ÷ fresh wall s over the same "
@@ -436,7 +450,10 @@ def main():
     if table:
         out("\n## `diva reproduce` from an empty store\n\n"
             f"Wall time per part of the paper's protocol (`{PROTOCOL} --out <empty folder>`, "
-            "both cores):\n\n" + table)
+            "both cores, the local joblib backend):\n\n" + table)
+    if ray_table:
+        out("\nThe same with `--backend ray` (a local Ray instance, two workers), from "
+            "another empty store:\n\n" + ray_table)
     if stores:
         same, runs = sum(row[5] for row in stores), sum(row[2] for row in stores)
         out("\n## The stored runs against that fresh run\n\n"
