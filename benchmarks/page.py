@@ -19,10 +19,13 @@ def machine() -> str:
             f"{platform.python_version()}, mujoco {mujoco.__version__}")
 
 
-def header(title: str, page: str | None = None, about: str = "") -> str:
+def header(title: str, page: str | None = None, about: str = "",
+           command: str | None = None) -> str:
     """``# title`` and "Made by `python benchmarks/SCRIPT ARGS [> page]` on MACHINE.",
-    then `about` (what the page measures, how) as its first paragraph."""
-    command = " ".join(["python", f"benchmarks/{Path(sys.argv[0]).name}", *sys.argv[1:]])
+    then `about` (what the page measures, how) as its first paragraph. `command`: the
+    command to show instead of the one given (placeholders for its paths)."""
+    if command is None:
+        command = " ".join(["python", f"benchmarks/{Path(sys.argv[0]).name}", *sys.argv[1:]])
     if page is not None:
         command += f" > {page}"
     return (f"# {title}\n\nMade by `{command}` on {machine()}."

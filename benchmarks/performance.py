@@ -153,7 +153,10 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
     def rows(path):
         store = ResultStore(path, readonly=True)
         try:
-            return {(sweep, r["method"], r["config_hash"], r["seed"]): r
+            # Keyed by the run's key; its method read from its config (a bicycle row's
+            # method column holds its task since the rows became `StoredJob`s).
+            return {(sweep, r["config"].get("method", r["method"]), r["config_hash"],
+                     r["seed"]): r
                     for sweep in ("friction", "bicycle") for r in store.rows(sweep, keys=True)}
         finally:
             store.close()
@@ -320,7 +323,12 @@ def main():
     h, b = hill[False], bike[False]
     hill_utility = h["utility_us"] / h["raw_mj_step_us"]
     out = sys.stdout.write
-    out(header("Performance", "docs/PERFORMANCE.md",
+    shown = {"--reproduce-json": "<its --json>", "--fresh-db": "<its results.sqlite>",
+             "--ray-json": "<the Ray run's --json>", "--rerun-json": "<the rerun's --json>"}
+    command = "python benchmarks/performance.py" + "".join(
+        f" {flag} {shown[flag]}" for flag in shown
+        if getattr(args, flag[2:].replace("-", "_")) is not None)  # no machine paths
+    out(header("Performance", "docs/PERFORMANCE.md", command=command, about=
                "In one run: every before/after pair below was measured side by side (the "
                f"hill car's look-ahead and SARSA(λ): each variant's best of {ROUNDS} runs "
                "taken in turn, as this machine's speed drifts between runs). Every speed "
