@@ -105,6 +105,13 @@ def test_a_new_task_runs_the_whole_pipeline_with_its_parts_only():
                           again.utility.decision_function(grid))
 
 
+def test_an_unknown_method_is_refused_not_run_as_a_yardstick():
+    from diva.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="method must be one of"):
+        pipeline.run(_Line(0), method="divaa", ranking=Ranking(), planning=Planning())
+
+
 def test_a_field_added_later_is_kept_out_of_the_key_only_while_its_generation_is_at_default():
     from diva.study import config_field, stored_fields
 

@@ -35,7 +35,7 @@ from diva.iteration import (
 from diva.lookahead import GreedyPolicy
 from diva.planning import SamplingPlanner
 from diva.qutility import QPolicy, Qutility
-from diva.study import DIVA_METHODS, ITERATION_SEED
+from diva.study import DIVA_METHODS, ITERATION_SEED, YARDSTICKS
 from diva.study.sections import Drex, Iteration, ModelFree, Planning, Ranking
 
 
@@ -68,6 +68,7 @@ class Task:
     rollout_starts: tuple = (None,)
     iteration_settings: IterationSettings = IterationSettings()
     seed_ranges: tuple[int, int] = (2**29, 2**29)
+    yardsticks: tuple[str, ...] = YARDSTICKS  # the methods `yardstick` serves
 
     def sequences(self) -> list[np.ndarray]:
         """The Murphy state sequences (full state vectors, later worse)."""
@@ -331,11 +332,14 @@ def run(task: Task, *, method: str, ranking: Ranking, planning: Planning,
         drex: Drex | None = None, record: bool = False, progress: bool = False) -> Outcome:
     """The whole pipeline on `task`: `learn`, then (``method="diva-mf"``) the Qutility,
     the policy, and its evaluation episodes (with their states if `record`). Method
-    ``"drex"`` learns D-REX's reward instead of U (`learn_drex`) and plans on it; any
-    other method is a yardstick (``"hand"``, ``"reward"``, ``"random"``...:
-    `Task.yardstick`) and learns nothing."""
+    ``"drex"`` learns D-REX's reward instead of U (`learn_drex`) and plans on it; a
+    yardstick (one of `Task.yardsticks`: ``"hand"``, ``"reward"``, ``"random"``, served by
+    `Task.yardstick`) learns nothing."""
+    if method not in (*DIVA_METHODS, "drex", *task.yardsticks):
+        raise InvalidInputError(f"method must be one of "
+                                f"{(*DIVA_METHODS, 'drex', *task.yardsticks)}, got {method!r}")
     t0 = time.perf_counter()
-    if method not in (*DIVA_METHODS, "drex"):
+    if method in task.yardsticks:
         learned = Learned([], None, None, None, None, {}, 0, 0.0)
         policy, qutility = task.yardstick(method, planning), None
         transitions = 0

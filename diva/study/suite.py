@@ -32,7 +32,7 @@ from diva.mss import (
     neutral_action,
 )
 from diva.simulator import MuJoCoSimulator
-from diva.study import MAX_RUNS, check_iterations, pipeline, validate_fields
+from diva.study import MAX_RUNS, YARDSTICKS, check_iterations, pipeline, validate_fields
 from diva.study import command_line as study_command_line
 from diva.study import config_field as _field
 from diva.study.sections import (
@@ -409,6 +409,8 @@ class SuiteTask(pipeline.Task):
         if self._hand:
             return EnergyPumpLQR(env)
         return yardstick(env, dataclasses.replace(self.config, method="reward"))
+
+    yardsticks = (*YARDSTICKS, "neutral")
 
     def yardstick(self, method, planning):
         return yardstick(self.env, dataclasses.replace(self.config, method=method))
