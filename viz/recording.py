@@ -351,13 +351,15 @@ def record(path, result: dict, artifacts, grid_shape: tuple[int, int] | None = N
         raise InvalidInputError(f"tab must be one of {TABS}, got {tab!r}")
     if not artifacts.episodes or "states" not in artifacts.episodes[0]:
         raise InvalidInputError("nothing to record: run the preset with record=True")
+    from diva.study import bicycle, hill_car  # their task names (the study's, not ours)
+
     task = result["task"]
-    if task == "hill_car/reach_top":
+    if task == hill_car.TASK:
         if artifacts.ranker is None:
             raise InvalidInputError("the hill car's recording draws the utility: record a "
                                     "DIVA run, not a yardstick")
         return _record_hill_car(path, result, artifacts, grid_shape or (60, 90), upto, tab)
-    if task == "bicycle/balance":
+    if task == bicycle.TASK:
         return _record_bicycle(path, result, artifacts, upto)
     return _record_suite(path, result, artifacts, grid_shape or (90, 90), upto)
 
