@@ -286,6 +286,10 @@ def main():
     parser.add_argument("--rerun-json", type=Path,
                         help="the same protocol again on the filled store (--json)")
     args = parser.parse_args()
+    for flag in ("reproduce_json", "fresh_db", "ray_json", "rerun_json"):
+        path = getattr(args, flag)
+        if path is not None and not path.is_file():  # before ten minutes of timings
+            parser.error(f"--{flag.replace('_', '-')}: no file {path}")
     from diva.study import oracle
 
     # The hill car's decisions take ~0.3 ms, where this machine's speed drifts between
