@@ -51,6 +51,7 @@ MAX_CONSTRAINTS = 10_000_000
 # studies score: 12,000 support states x 5,000 states is 6e7).
 _KERNEL_CHUNK = 2**26
 _SCORE_BLOCK = 1024  # rows of the pair comparison matrix `score` holds at once
+_GRAM_ROWS = 16  # rows of the pair kernel `_pair_gram` builds at once (~1 MB at 6,000 pairs)
 
 
 def constraint_count(lengths, constraints: str = "sampled", n_pairs: int = 2000) -> int:
@@ -316,23 +317,26 @@ class RankSVM(BaseEstimator):
     @staticmethod
     def _pair_gram(k: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
         """The mirrored problem's gram ``[[P, -P], [-P, P]]`` of the pair kernel
-        ``P = k[b,b] - k[b,w] - k[w,b] + k[w,w]``, built in place (the same bits as with
-        temporaries; at rank iteration's sizes each temporary cost as much as the
-        arithmetic). `k` is left as it was. The entries are gathered rows first, then
-        columns (`np.take`): the same values as ``k[np.ix_(b, w)]`` at about half its cost."""
+        ``P = k[b,b] - k[b,w] - k[w,b] + k[w,w]``, built `_GRAM_ROWS` rows of P at a
+        time: the same bits as whole-matrix temporaries, at a quarter to half their cost
+        (a (p, p) temporary cost as much to fault in as its arithmetic; a block's stay in
+        cache). The entries are gathered rows first, then columns (`np.take`): the same
+        values as ``k[np.ix_(b, w)]`` at about half its cost."""
         p = len(b)
-        k_b, k_w = k[b], k[w]
-        del k
-        pair = np.take(k_b, b, axis=1)
-        pair -= np.take(k_b, w, axis=1)
-        pair -= np.take(k_w, b, axis=1)
-        pair += np.take(k_w, w, axis=1)
-        del k_b, k_w
         gram = np.empty((2 * p, 2 * p))
-        gram[:p, :p] = pair
-        np.negative(pair, out=gram[:p, p:])
-        gram[p:, :p] = gram[:p, p:]
-        gram[p:, p:] = pair
+        term = np.empty((_GRAM_ROWS, p))
+        for start in range(0, p, _GRAM_ROWS):
+            stop = min(p, start + _GRAM_ROWS)
+            k_b, k_w, out = k[b[start:stop]], k[w[start:stop]], term[:stop - start]
+            # Indices are valid; "clip" only spares take the buffered copy "raise" makes.
+            pair = np.take(k_b, b, axis=1)
+            pair -= np.take(k_b, w, axis=1, out=out, mode="clip")
+            pair -= np.take(k_w, b, axis=1, out=out, mode="clip")
+            pair += np.take(k_w, w, axis=1, out=out, mode="clip")
+            gram[start:stop, :p] = pair
+            np.negative(pair, out=gram[start:stop, p:])
+            gram[p + start:p + stop, :p] = gram[start:stop, p:]
+            gram[p + start:p + stop, p:] = pair
         return gram
 
     @staticmethod

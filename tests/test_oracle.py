@@ -61,3 +61,15 @@ def test_oracle_values_are_sane(coarse):
     assert coarse.value(np.array([-0.52, 0.0]))[0] > 80
     with pytest.raises(ValueError, match="grid"):
         oracle.solve(0.01, 2, 10)
+
+
+def test_follow_matrix_has_the_bits_of_the_gathered_interpolation():
+    # Value iteration's sparse product must give what the plain gather gave, bit for bit:
+    # stored oracle answers are reused under the same model hash.
+    rng = np.random.default_rng(3)
+    positions, speeds = np.linspace(-1.2, 0.5, 41), np.linspace(-1.5, 1.5, 31)
+    states = np.column_stack([rng.uniform(-1.3, 0.6, 5000), rng.uniform(-1.6, 1.6, 5000)])
+    index, weight = oracle._bilinear(positions, speeds, states)
+    values = rng.uniform(0, 1000, 41 * 31)
+    follows = oracle._follow_matrix(index, weight, len(values))
+    np.testing.assert_array_equal(follows @ values, (values[index] * weight).sum(axis=1))

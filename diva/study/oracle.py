@@ -21,6 +21,7 @@ import time
 
 import mujoco
 import numpy as np
+import scipy.sparse
 from mujoco import rollout
 
 from diva import tasks
@@ -85,6 +86,16 @@ def _bilinear(positions, speeds, states):
     return index, weight
 
 
+def _follow_matrix(index: np.ndarray, weight: np.ndarray, n: int) -> scipy.sparse.csr_matrix:
+    """The bilinear interpolation of `_bilinear`'s rows as a CSR matrix on n grid values,
+    each row's four terms in their order: a CSR row sums ``w_k * v_k`` from 0 in stored
+    order, so ``matrix @ v`` has the bits of ``(v[index] * weight).sum(axis=1)`` at a
+    seventh of its cost (tests/test_oracle.py)."""
+    return scipy.sparse.csr_matrix(
+        (weight.ravel(), index.ravel(), np.arange(0, index.size + 1, 4)),
+        shape=(len(index), n))
+
+
 MAX_CELLS = 2_000_000  # grid cells (about 400 bytes each in the iteration: 0.8 GB)
 _BYTES_PER_CELL = 400
 
@@ -121,14 +132,14 @@ def solve(friction: float, n_positions: int = 171, n_speeds: int = 141,
     n = len(grid_x)
     done = next_states[:, :, 0] >= task.goal_position  # reached the goal in this step
     index, weight = _bilinear(positions, speeds, next_states.reshape(-1, 2))
-    index, weight = index.reshape(3, n, 4), weight.reshape(3, n, 4)
+    follows = _follow_matrix(index, weight, n)
     values = np.zeros(n)
     iteration = 0
     bar = tqdm(desc=f"value iteration (friction {friction:g})", unit=" sweeps",
                disable=not progress)
     while iteration < max_iter:
         iteration += 1
-        follow = (values[index] * weight).sum(axis=2)  # (3, n)
+        follow = (follows @ values).reshape(3, n)
         new = np.minimum(1.0 + np.where(done, 0.0, follow).min(axis=0), TIME_LIMIT)
         change = np.max(np.abs(new - values))
         values = new
