@@ -1,13 +1,14 @@
-"""How long the full protocol would take on N machines, from the measured cost of each run,
-and the quick protocol on Ray against joblib.
+"""How long the full protocol and the suite table would take on N machines, from the
+measured cost of each run, and the quick protocol on Ray against joblib.
 
     python benchmarks/distributed.py > docs/distributed.md
 
-Part 1 reads the wall time stored with each run of the full protocol in
-docs/results.sqlite (each measured with two workers on a 2-core machine, by the code of
-the commit that ran it, under that machine's load) and schedules the runs, longest first,
-on N machines of two workers each (the local backend's default on such a machine): the
-projected wall time of the runs, against the bound max(total / workers, longest run).
+Part 1 reads the wall time stored with each run of the full protocol and of the suite
+table (docs/suite_tasks.md) in docs/results.sqlite (each measured with two workers on a
+2-core machine, by the code of the commit that ran it, under that machine's load) and
+schedules the runs, longest first, on N machines of two workers each (the local backend's
+default on such a machine): the projected wall time of the runs, against the bound
+max(total / workers, longest run).
 Part 2 runs `diva reproduce --quick` from an empty store in a temporary folder, once with
 the local joblib backend and once on a local Ray instance, two workers each, and times
 both (under a minute each on a 2-core machine).
@@ -36,16 +37,23 @@ MACHINES = (1, 2, 4, 8, 16, 32, 64)
 WORKERS_PER_MACHINE = 2
 
 
-def run_costs(db: Path) -> list[tuple[str, str, float]]:
-    """(sweep, method, wall s) of every run of the full protocol, from the store."""
+def run_costs(db: Path) -> dict[str, list[tuple[str, float]]]:
+    """Per table, (sweep and method, wall s) of each of its runs, from the store: the full
+    protocol's and the suite table's (`docs/suite_tasks.md`, with its horizon study)."""
+    from diva.study.experiments import suite_tasks
+
+    tables = {"the paper's protocol": (("friction", FULL.sweep_jobs()),
+                                       (BICYCLE_SWEEP, bicycle_jobs(FULL))),
+              "the suite table": ((suite_tasks.SWEEP, suite_tasks.jobs(FULL)),)}
     store = ResultStore(db, readonly=True)
     try:
-        parts = [(sweep, store.job_rows(jobs, sweep)) for sweep, jobs in (
-            ("friction", FULL.sweep_jobs()), (BICYCLE_SWEEP, bicycle_jobs(FULL)))]
+        return {name: [(f"{sweep} | {job.config().get('method', job.method)}",
+                        float(row["metrics"]["wall_s"]))
+                       for sweep, jobs in parts
+                       for job, row in zip(jobs, store.job_rows(jobs, sweep), strict=True)]
+                for name, parts in tables.items()}
     finally:
         store.close()
-    return [(sweep, row["method"], float(row["metrics"]["wall_s"]))
-            for sweep, rows in parts for row in rows]
 
 
 def makespan(costs: list[float], workers: int) -> float:
@@ -66,50 +74,53 @@ def timed_quick(backend: str) -> float:
         return time.perf_counter() - start
 
 
+def projection(name: str, costs: list[tuple[str, float]]) -> str:
+    """The section of one table: its runs' stored costs summed per method, and their
+    schedule on N machines against the bound."""
+    groups = defaultdict(list)
+    for label, wall in costs:
+        groups[label].append(wall)
+    walls = [wall for _, wall in costs]
+    total, (slowest, longest) = sum(walls), max(costs, key=lambda cost: cost[1])
+    text = (f"## {name[0].upper() + name[1:]} on N machines\n\n"
+            f"The wall time stored with each of {name}'s {len(costs):,} runs in "
+            f"`docs/results.sqlite`, each measured with two workers on a 2-core machine by "
+            f"the code of the commit that ran it (earlier runs by slower code, some on a "
+            f"slower machine: `docs/physics_floor.md` scales the protocol's classes to this "
+            f"code), summed per method:\n\n| sweep | method | runs | wall s summed | "
+            f"longest run s |\n|---|---|---|---|---|\n"
+            + "".join(f"| {label} | {len(w)} | {sum(w):.0f} | {max(w):.1f} |\n"
+                      for label, w in sorted(groups.items()))
+            + f"| all | | {len(walls)} | {total:.0f} | {longest:.1f} |\n\n"
+            f"The runs scheduled longest first on N machines of {WORKERS_PER_MACHINE} "
+            f"workers (each run on the worker free first), against the bound no schedule "
+            f"beats, max(summed ÷ workers, longest run):\n\n| machines | workers | "
+            f"projected wall s | bound s | projected min |\n|---|---|---|---|---|\n")
+    for n in MACHINES:
+        workers = n * WORKERS_PER_MACHINE
+        span = makespan(walls, workers)
+        text += (f"| {n} | {workers} | {span:.0f} | {max(total / workers, longest):.0f} | "
+                 f"{span / 60:.1f} |\n")
+    return text + (f"\nOn one 2-core machine {name}'s runs take "
+                   f"{makespan(walls, 2) / 60:.0f} min by these costs; from "
+                   f"{total / longest / WORKERS_PER_MACHINE:.0f} machines on, the longest "
+                   f"run ({longest:.0f} s, {slowest.replace(' | ', ' ')}) bounds their "
+                   "wall time.\n\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--db", type=Path, default=DOCS_STORE,
                         help="the store whose run times are read (default docs/results.sqlite)")
     parser.add_argument("--no-ray", action="store_true", help="skip part 2")
     args = parser.parse_args()
-    costs = run_costs(args.db)
     out = sys.stdout.write
-    out(header("Distributed runs", "docs/distributed.md")
-        + f"## The full protocol on N machines\n\n"
-        f"The wall time stored with each of the full protocol's {len(costs):,} runs in "
-        f"`docs/results.sqlite` (`diva reproduce`), each measured with two workers on a "
-        f"2-core machine by the code of the commit that ran it (the earlier runs by slower "
-        f"code, on a slower machine: `docs/physics_floor.md` scales each class to this "
-        f"code), summed per part:\n\n"
-        f"| sweep | method | runs | wall s summed | longest run s |\n|---|---|---|---|---|\n")
-    groups = defaultdict(list)
-    for sweep, method, wall in costs:
-        groups[(sweep, method)].append(wall)
-    for (sweep, method), walls in sorted(groups.items()):
-        out(f"| {sweep} | {method} | {len(walls)} | {sum(walls):.0f} | {max(walls):.1f} |\n")
-    walls = [wall for _, _, wall in costs]
-    total = sum(walls)
-    slowest = max(costs, key=lambda cost: cost[2])
-    longest = slowest[2]
-    out(f"| all | | {len(walls)} | {total:.0f} | {longest:.1f} |\n\n"
-        f"The runs scheduled longest first on N machines of {WORKERS_PER_MACHINE} workers "
-        f"(each run on the worker free first; a run's cost as stored), against the bound no "
-        f"schedule beats, max(summed ÷ workers, longest run):\n\n"
-        f"| machines | workers | projected wall s | bound s | projected min |\n"
-        f"|---|---|---|---|---|\n")
-    for n in MACHINES:
-        workers = n * WORKERS_PER_MACHINE
-        span = makespan(walls, workers)
-        bound = max(total / workers, longest)
-        out(f"| {n} | {workers} | {span:.0f} | {bound:.0f} | {span / 60:.1f} |\n")
-    out(f"\nOn one 2-core machine the runs alone take {makespan(walls, 2) / 60:.0f} min by "
-        f"these costs (this code on this machine, estimated class by class: "
-        f"`docs/physics_floor.md`). From "
-        f"{total / longest / WORKERS_PER_MACHINE:.0f} machines on, the longest run "
-        f"({longest:.0f} s, {slowest[0]} {slowest[1]}) bounds the runs' wall time; what is "
-        f"left is the part no backend spreads: Fig. 1 and the oracle's solves in the "
-        f"report, which run on the machine that drives the reproduction (the oracle's: "
-        f"`docs/physics_floor.md`; the pages take seconds on a filled store).\n")
+    out(header("Distributed runs", "docs/distributed.md"))
+    for name, costs in run_costs(args.db).items():
+        out(projection(name, costs))
+    out("What no backend spreads is left beside the runs: Fig. 1 and the oracle's solves "
+        "in the report run on the machine that drives the reproduction (the oracle's: "
+        "`docs/physics_floor.md`); the pages take seconds on a filled store.\n")
     if args.no_ray:
         return
     local, ray = timed_quick("local"), timed_quick("ray")

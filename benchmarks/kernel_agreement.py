@@ -21,8 +21,9 @@ import sys
 from pathlib import Path
 
 from page import header  # benchmarks/: the import path
-from performance import result_changes, run_results
 from physics_floor import DOCS_STORE, classes
+
+from diva.study.runs.jobs import result_changes, run_results
 
 HERE = Path(__file__).resolve().parent
 NUMPY_AVX512_OFF = "X86_V4 AVX512_ICL"  # numpy 2.4's groups that hold its AVX-512 loops

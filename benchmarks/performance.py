@@ -1,23 +1,22 @@
-"""Regenerates docs/PERFORMANCE.md: every speed change timed before/after in one run.
+"""Regenerates docs/PERFORMANCE.md: the paper's protocol against its physics floor, and
+where the time of its runs goes.
 
     python benchmarks/performance.py [--reproduce-json FILE --fresh-db DB
                                       --ray-json FILE --rerun-json FILE] > docs/PERFORMANCE.md
 
-Runs, on an otherwise idle machine: benchmarks/lookahead.py on the hill car and the
-bicycle with and without `--plain` (the tree walk against the batched `mujoco.rollout`
-leaves; 30,000 bicycle steps each), with `--lockstep` on the hill car, at 5 and 10 ms
-timesteps on the bicycle, SARSA(λ)'s 100 training episodes with and without the tile
-cache and raw steps, the ranking SVM's kernel and pair gram with temporaries and in
-place, one sweep job per method, profiles of a bicycle episode and of the two slowest
-sweep jobs, one oracle solve and the ranker fits. About 10 minutes on a 2-core machine.
+Runs, on an otherwise idle machine: benchmarks/lookahead.py on the hill car (alone and
+with `--lockstep`) and the bicycle (30,000 steps, also at 5 and 10 ms timesteps), SARSA(λ)'s
+100 training episodes against the raw `mj_step` calls of the same transitions, one sweep
+job per method, and profiles of a bicycle episode and of the two slowest sweep jobs. About
+5 minutes on a 2-core machine.
 
 The paper's protocol's wall time: `--reproduce-json` takes what `diva reproduce
 --experiment friction --experiment bicycle --out EMPTY --json` printed
 (from an empty store), measured against its physics floor (benchmarks/physics_floor.py
-is run too, 15 minutes more); `--fresh-db` that run's database: each of its runs against
-the same run in docs/results.sqlite (identical results? how much faster?); `--ray-json`
-the same protocol from another empty store on `--backend ray`, `--rerun-json` the
-protocol run again on the filled store.
+is run too, about 3 minutes more); `--fresh-db` that run's database: each of its runs
+against the same run in docs/results.sqlite (identical results? how much faster?);
+`--ray-json` the same protocol from another empty store on `--backend ray`, `--rerun-json`
+the protocol run again on the filled store.
 """
 
 import argparse
@@ -32,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 from page import header  # benchmarks/: the import path
+
+from diva.study.runs.jobs import result_changes
 
 HERE = Path(__file__).resolve().parent
 LOCKSTEP = 20  # episodes in lockstep: the hill car's evaluation episodes
@@ -79,32 +80,20 @@ def bicycle_episode(steps: int = 3000):
 
 
 def sarsa_timing() -> dict:
-    """SARSA(λ) at friction 0.01, seed 0, 100 episodes: per-tiling hashing against the
-    cache, dm_control's `Environment.step` against raw steps, and the raw `mj_step` floor
-    of the same transitions (15 physics steps each)."""
+    """SARSA(λ) at friction 0.01, seed 0, 100 episodes (its best of `ROUNDS`), and the raw
+    `mj_step` calls of the same transitions (15 physics steps each)."""
     import mujoco
 
     from diva import tasks
     from diva.baselines import SarsaConfig, SarsaLambda
-    from diva.baselines.tiles import TileCoder
 
-    out = {}
-    for _ in range(ROUNDS):  # the variants in turn, each timed by its best round
-        for cache, raw in ((False, True), (True, False), (True, True)):
-            env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
-            learner = SarsaLambda(env, SarsaConfig(), seed=0)
-            c = learner.coder
-            learner.coder = TileCoder(c.low, c.high, c.n_tilings, c.tiles, c.size,
-                                      cache=cache)
-            start = time.perf_counter()
-            learner.train(raw=raw)
-            seconds = time.perf_counter() - start
-            if (cache, raw) in out:
-                assert np.array_equal(out[cache, raw][1], learner.weights)
-            out[cache, raw] = (min(seconds, out.get((cache, raw), (seconds,))[0]),
-                               learner.weights.copy())
-    weights = [w for _, w in out.values()]
-    assert all(np.array_equal(weights[0], w) for w in weights), "SARSA's weights changed"
+    best = np.inf
+    for _ in range(ROUNDS):
+        env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
+        learner = SarsaLambda(env, SarsaConfig(), seed=0)
+        start = time.perf_counter()
+        learner.train()
+        best = min(best, time.perf_counter() - start)
     transitions = learner.transitions
     env.reset()
     model, data = env.physics.model.ptr, env.physics.data.ptr
@@ -115,33 +104,7 @@ def sarsa_timing() -> dict:
         if data.qpos[0] >= env.task.goal_position:
             env.reset()
             data.ctrl[:] = 1.0
-    floor = time.perf_counter() - start  # (the best of the rounds would be lower still)
-    return {"no_cache_s": out[False, True][0], "env_step_s": out[True, False][0],
-            "after_s": out[True, True][0], "transitions": transitions, "floor_s": floor}
-
-
-def leaf_changes(a, b, prefix: str = "") -> list[tuple[str, object, object]]:
-    """The leaves (dict keys and list positions, dotted) where JSON values `a` and `b`
-    differ, with both values."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        return [change for k in sorted(a.keys() | b.keys())
-                for change in leaf_changes(a.get(k), b.get(k), f"{prefix}{k}.")]
-    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        return [change for i, (x, y) in enumerate(zip(a, b, strict=True))
-                for change in leaf_changes(x, y, f"{prefix}{i}.")]
-    return [] if a == b else [(prefix.rstrip("."), a, b)]
-
-
-def run_results(metrics: dict) -> dict:
-    """A run's results: every metric but the timings (those ending in ``_s``)."""
-    return {k: v for k, v in metrics.items() if not k.endswith("_s")}
-
-
-def result_changes(stored: dict, fresh: dict) -> list[tuple[str, object, object]]:
-    """`leaf_changes` of a fresh run's results against its stored row's, over the metrics
-    the row holds: a metric the run reports since the row was stored is not compared."""
-    stored = run_results(stored)
-    return leaf_changes(stored, {k: v for k, v in run_results(fresh).items() if k in stored})
+    return {"run_s": best, "transitions": transitions, "floor_s": time.perf_counter() - start}
 
 
 def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
@@ -180,36 +143,6 @@ def store_comparison(fresh: Path) -> tuple[list[tuple], list[str]]:
     return [(*k, *v) for k, v in sorted(table.items())], differing
 
 
-def kernel_timing(states: int = 6000, pairs: int = 5000) -> dict:
-    """The exact ranker's kernel and mirrored pair gram at rank iteration's sizes."""
-    from diva.ranking import RankSVM
-
-    rng = np.random.default_rng(0)
-    z = rng.uniform(size=(states, 2))
-    b, w = rng.integers(states, size=(2, pairs))
-    ranker = RankSVM(gamma=1.0)
-    ranker.gamma_ = 1.0
-
-    def before():  # the code before the change, with its temporaries
-        sq = (z * z).sum(axis=1)[:, None] + (z * z).sum(axis=1)[None, :] - 2.0 * (z @ z.T)
-        np.maximum(sq, 0.0, out=sq)
-        k = np.exp(-ranker.gamma_ * sq)
-        pair = k[np.ix_(b, b)] - k[np.ix_(b, w)] - k[np.ix_(w, b)] + k[np.ix_(w, w)]
-        return np.block([[pair, -pair], [-pair, pair]])
-
-    def after():
-        return RankSVM._pair_gram(ranker._kernel(z, z), b, w)
-
-    timings = {}
-    for name, call in (("before", before), ("after", after)):
-        start = time.perf_counter()
-        gram = call()
-        timings[f"{name}_s"] = time.perf_counter() - start
-        timings[name] = gram
-    assert np.array_equal(timings.pop("before"), timings.pop("after")), "gram changed"
-    return timings
-
-
 def sweep_jobs() -> tuple[list[tuple[str, float]], str, str]:
     from diva.study.runs.jobs import sweep_job
 
@@ -221,21 +154,6 @@ def sweep_jobs() -> tuple[list[tuple[str, float]], str, str]:
     iteration = profile_lines(lambda: sweep_job("diva-iter", 0.01, 0).run())
     sarsa = profile_lines(lambda: sweep_job("sarsa", 0.01, 0).run())
     return rows, iteration, sarsa
-
-
-def ranker_fits() -> list[tuple[str, int, float]]:
-    import diva
-    from diva import tasks
-    from diva.fast_ranking import FastRankSVM
-
-    env = tasks.load("hill_car", "reach_top", {"friction": 0.01})
-    mss = diva.murphy_sequences(env, length=1000)
-    rows = []
-    for cls, pairs in ((diva.RankSVM, 2000), (FastRankSVM, 2000), (FastRankSVM, 100_000)):
-        start = time.perf_counter()
-        cls(gamma=1.0, C=10.0, n_pairs=pairs).fit(mss)
-        rows.append((cls.__name__, pairs, time.perf_counter() - start))
-    return rows
 
 
 def reproduce_rows(path: Path | None) -> tuple[str, float | None]:
@@ -290,33 +208,22 @@ def main():
         path = getattr(args, flag)
         if path is not None and not path.is_file():  # before ten minutes of timings
             parser.error(f"--{flag.replace('_', '-')}: no file {path}")
-    from diva.study import oracle
-
-    # The hill car's decisions take ~0.3 ms, where this machine's speed drifts between
+    # The hill car's decisions take ~0.2 ms, where this machine's speed drifts between
     # invocations: each variant is run ROUNDS times in turn and its fastest run kept
     # (each run's ratio is against its own raw mj_step).
-    variants = {"plain": ["--plain"], "batched": [], "lockstep": ["--lockstep", str(LOCKSTEP)]}
-    hill_car = ["--task", "hill_car"]
+    variants = {"batched": [], "lockstep": ["--lockstep", str(LOCKSTEP)]}
     best: dict[str, dict] = {}
     for _ in range(ROUNDS):
         for name, flags in variants.items():
-            result = run_json("lookahead.py", *hill_car, *flags)
+            result = run_json("lookahead.py", "--task", "hill_car", *flags)
             if name not in best or result["decision_us"] < best[name]["decision_us"]:
                 best[name] = result
-    hill = {True: best["plain"], False: best["batched"]}
-    together = best["lockstep"]
-    bicycle = ["--task", "bicycle"]
-    bike = {plain: run_json("lookahead.py", *bicycle, *(["--plain"] if plain else []))
-            for plain in (True, False)}
-    coarse = {dt: run_json("lookahead.py", *bicycle, "--timestep", str(dt))
+    h, together = best["batched"], best["lockstep"]
+    b = run_json("lookahead.py", "--task", "bicycle")
+    coarse = {dt: run_json("lookahead.py", "--task", "bicycle", "--timestep", str(dt))
               for dt in (0.005, 0.01)}
     sarsa = sarsa_timing()
-    kernel = kernel_timing()
     jobs, iteration_profile, sarsa_profile = sweep_jobs()
-    start = time.perf_counter()
-    solved = oracle.solve(0.01, 341, 281)
-    oracle_s = time.perf_counter() - start
-    fits = ranker_fits()
     bike_profile = profile_lines(bicycle_episode())
     table, total = reproduce_rows(args.reproduce_json)
     floor = None if total is None else physics_floor_s()
@@ -324,7 +231,6 @@ def main():
     speedups = {(sweep, method): before / after
                 for sweep, method, _, before, after, _ in stores}
 
-    h, b = hill[False], bike[False]
     hill_utility = h["utility_us"] / h["raw_mj_step_us"]
     out = sys.stdout.write
     shown = {"--reproduce-json": "<its --json>", "--fresh-db": "<its results.sqlite>",
@@ -333,11 +239,10 @@ def main():
         f" {flag} {shown[flag]}" for flag in shown
         if getattr(args, flag[2:].replace("-", "_")) is not None)  # no machine paths
     out(header("Performance", "docs/PERFORMANCE.md", command=command, about=
-               "In one run: every before/after pair below was measured side by side (the "
-               f"hill car's look-ahead and SARSA(λ): each variant's best of {ROUNDS} runs "
-               "taken in turn, as this machine's speed drifts between runs). Every speed "
-               "change keeps results bit-identical by seed (`tests/test_speed.py`, "
-               "`tests/test_lockstep.py`, `tests/test_sarsa.py`"
+               "The hill car's look-ahead timings are each variant's best of "
+               f"{ROUNDS} runs taken in turn, as this machine's speed drifts between runs. "
+               "Every speed change keeps results bit-identical by seed "
+               "(`tests/test_speed.py`, `tests/test_lockstep.py`, `tests/test_sarsa.py`"
                + ("; the stored runs against a fresh reproduction: the last section)."
                   if args.fresh_db else ").")))
     out("## Goals\n\n| goal | measured | |\n|---|---|---|\n")
@@ -376,49 +281,11 @@ def main():
         f"{goal(b['utility_share_of_physics'] <= 0.5)} |\n\n"
         "The raw physics inside the full protocol's runs, measured run class by run class: "
         "`docs/physics_floor.md` (`python benchmarks/physics_floor.py`).\n\n")
-    out("## Each change, before and after\n\n"
-        "| change | measured on | before | after | speed-up | command |\n"
-        "|---|---|---|---|---|---|\n")
-    for name, data, command in (("hill car, depth 1", hill,
-                                 "python benchmarks/lookahead.py --task hill_car"),
-                                ("MuJoCo bicycle default, depth 1 hold 5", bike,
-                                 "python benchmarks/lookahead.py --task bicycle")):
-        before, after = data[True]["decision_us"], data[False]["decision_us"]
-        out(f"| look-ahead leaves in one `mujoco.rollout` call instead of a Python walk | "
-            f"{name}: µs per decision | {before:.0f} | {after:.0f} | {before / after:.2f}x | "
-            f"`{command} [--plain]` |\n")
-    before, after = bike[True]["episode_s"], bike[False]["episode_s"]
-    out(f"| (the same) | 30,000-step bicycle episode, s | {before:.1f} | {after:.1f} | "
-        f"{before / after:.2f}x | `python benchmarks/lookahead.py --task bicycle [--plain]` |\n"
-        f"| look-ahead of every live episode in one rollout and one utility call "
-        f"(`diva.lockstep`, {LOCKSTEP} episodes) | hill car, depth 1: µs per episode-decision | "
-        f"{h['decision_us']:.0f} | {together['decision_us']:.0f} | "
-        f"{h['decision_us'] / together['decision_us']:.2f}x | "
-        f"`python benchmarks/lookahead.py --task hill_car [--lockstep {LOCKSTEP}]` |\n"
-        f"| tile indices cached per (cells, action) instead of hashed per tiling | SARSA(λ) "
-        f"100 episodes at friction 0.01, s | {sarsa['no_cache_s']:.2f} | "
-        f"{sarsa['after_s']:.2f} | {sarsa['no_cache_s'] / sarsa['after_s']:.2f}x | "
-        "this script |\n"
-        f"| raw `mj_step` episodes (`diva.stepping`) instead of `Environment.step` | (the "
-        f"same) | {sarsa['env_step_s']:.2f} | {sarsa['after_s']:.2f} | "
-        f"{sarsa['env_step_s'] / sarsa['after_s']:.2f}x | this script |\n"
-        f"| kernel and mirrored pair gram built in place | exact ranker, 6,000 states, 5,000 "
-        f"pairs, s | {kernel['before_s']:.2f} | {kernel['after_s']:.2f} | "
-        f"{kernel['before_s'] / kernel['after_s']:.2f}x | this script |\n\n"
-        "Not switchable, so not timed here: SARSA's tile cells computed once per state for "
-        "all three actions (they were computed once per action and again for the update), "
-        "`np.clip` replaced by `minimum(maximum())` in the tile coder, the three actions' q "
-        "in one gather, the next action's q reused in the update, `rng.choice`'s draw made "
-        "without its overhead and the trace update in place; all are inside every SARSA "
-        "column already (the sweep's stored runs against a fresh run, below, show them "
-        "together).\n\n"
-        f"SARSA(λ)'s floor: the same {sarsa['transitions']:,} transitions as raw "
-        f"`mj_step(15)` calls take {sarsa['floor_s']:.2f} s "
-        f"({1e6 * sarsa['floor_s'] / sarsa['transitions']:.0f} µs each; the run "
-        f"{1e6 * sarsa['after_s'] / sarsa['transitions']:.0f} µs), so on one core no "
-        f"change reaches more than {sarsa['env_step_s'] / sarsa['floor_s']:.1f}x the "
-        "`Environment.step` path's speed.\n\n")
-    out("## Look-ahead against the raw `mj_step` bound (after)\n\n"
+    out(f"SARSA(λ)'s floor: its {sarsa['transitions']:,} transitions at friction 0.01 (100 "
+        f"episodes, seed 0) as raw `mj_step(15)` calls take {sarsa['floor_s']:.2f} s "
+        f"({1e6 * sarsa['floor_s'] / sarsa['transitions']:.0f} µs each); the run takes "
+        f"{sarsa['run_s']:.2f} s ({1e6 * sarsa['run_s'] / sarsa['transitions']:.0f} µs).\n\n")
+    out("## Look-ahead against the raw `mj_step` bound\n\n"
         "| task | physics steps per decision | decision µs | decisions/s | raw mj_step µs "
         "(same steps) | ratio | utility µs | command |\n|---|---|---|---|---|---|---|---|\n"
         f"| hill car, depth 1 | {h['physics_steps_per_decision']} | {h['decision_us']:.0f} | "
@@ -441,24 +308,15 @@ def main():
         + "".join(f"| {dt * 1000:g} ms | {r['physics_steps_per_decision']} | "
                   f"{r['decision_us']:.0f} | {r['episode_s']:.1f} | `{r['command']}` |\n"
                   for dt, r in coarse.items()) + "\n")
-    out("## One sweep job per method (friction 0.01, seed 0; after)\n\n"
+    out("## One sweep job per method (friction 0.01, seed 0)\n\n"
         "| method | wall s |\n|---|---|\n"
         + "".join(f"| {method} | {seconds:.1f} |\n" for method, seconds in jobs)
         + "\nWhere the time goes, by own time (cProfile):\n\n"
           "diva-iter (three exact-ranker fits on up to ~6,000 pairs):\n\n```\n"
         + iteration_profile + "\n```\n\nsarsa (100 training episodes through raw steps, "
           "`diva.stepping`):\n\n```\n" + sarsa_profile + "\n```\n\n")
-    out("## A MuJoCo bicycle episode (3,000 steps, default look-ahead; after)\n\n```\n"
+    out("## A MuJoCo bicycle episode (3,000 steps, default look-ahead)\n\n```\n"
         + bike_profile + "\n```\n\n")
-    out("## Rankers (hill-car MSS, friction 0.01)\n\n"
-        "| ranker | constraints | fit s |\n|---|---|---|\n"
-        + "".join(f"| {name} | {pairs:,} | {seconds:.2f} |\n" for name, pairs, seconds in fits)
-        + "\nThe full scaling table (10^3 to 10^6 constraints, τ, policies): "
-          "`docs/ranker_scaling.md` (`python benchmarks/ranker_scaling.py`).\n\n"
-          "## Oracle\n\n"
-        f"Value iteration at friction 0.01 on 341 x 281 states: {oracle_s:.1f} s "
-        f"({solved.iterations} iterations; transitions by `mujoco.rollout` over all cores). "
-        "Convergence and optimality ratios: `docs/oracle.md`.\n")
     if table:
         out("\n## `diva reproduce` from an empty store\n\n"
             f"Wall time per part of the paper's protocol (`{PROTOCOL} --out <empty folder>`, "

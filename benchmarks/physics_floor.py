@@ -25,11 +25,11 @@ from pathlib import Path
 import mujoco
 import mujoco.rollout
 from page import header  # benchmarks/: the import path
-from performance import result_changes
 
 from diva.study.experiments import FULL
 from diva.study.experiments.bicycle import SWEEP as BICYCLE_SWEEP
 from diva.study.experiments.bicycle import bicycle_jobs
+from diva.study.runs.jobs import result_changes
 from diva.study.runs.store import ResultStore
 
 DOCS_STORE = Path(__file__).resolve().parent.parent / "docs" / "results.sqlite"

@@ -208,7 +208,8 @@ def test_the_oracle_is_solved_once_and_read_back_after(tmp_path, fake, monkeypat
         return real_solve(friction, *grid, **kwargs)
 
     monkeypatch.setattr(oracle, "solve", counted)
-    first = write_report(db=db, out=tmp_path / "a", oracle=True, grid=(31, 25))
+    # In this process (n_jobs=1), where the counter sees every solve.
+    first = write_report(db=db, out=tmp_path / "a", oracle=True, grid=(31, 25), n_jobs=1)
     assert sorted(solved) == [0.0, 0.01]
     stored = db.read_bytes()
     write_report(db=db, out=tmp_path / "b", oracle=True, grid=(31, 25))
@@ -217,7 +218,7 @@ def test_the_oracle_is_solved_once_and_read_back_after(tmp_path, fake, monkeypat
     assert db.read_bytes() == stored and not Path(f"{db}-wal").exists()
     a, b = (Path(first["table"]).read_text(), (tmp_path / "b" / "fig2_friction.md").read_text())
     assert a.split("## Optimality ratio")[1] == b.split("## Optimality ratio")[1]
-    write_report(db=db, out=tmp_path / "c", oracle=True, grid=(33, 25))
+    write_report(db=db, out=tmp_path / "c", oracle=True, grid=(33, 25), n_jobs=1)
     assert len(solved) == 4  # another grid is another oracle
     # A store whose oracle row was tampered with is refused in one line.
     connection = sqlite3.connect(db)
@@ -246,3 +247,26 @@ def test_a_report_on_a_read_only_store_solves_the_oracle_and_stores_nothing(
     reader = ResultStore(db, readonly=True)
     assert reader.oracle_episodes(model_hash(), 0.01, (31, 25)) == {}
     reader.close()
+
+
+def test_result_changes_names_differing_leaves_and_ignores_timings_and_new_metrics():
+    from diva.study.runs.jobs import result_changes
+
+    stored = {"steps": 120, "success": True, "wall_s": 1.0,
+              "iterations": [{"close_pairs": 98545}, {"close_pairs": 3}]}
+    same = {**stored, "wall_s": 2.5, "transitions": 400}  # a timing, and a newer metric
+    assert result_changes(stored, same) == []
+    moved = {**same, "iterations": [{"close_pairs": 98546}, {"close_pairs": 3}]}
+    assert result_changes(stored, moved) == [("iterations.0.close_pairs", 98545, 98546)]
+    assert result_changes(stored, {**same, "steps": 121}) == [("steps", 120, 121)]
+
+
+def test_the_oracle_solved_one_friction_per_process_gives_the_same_episodes():
+    from diva.study.runs.report import solve_optimal
+
+    wanted = [(0.0, 3), (0.02, 3)]
+    in_turn = solve_optimal(wanted, (31, 25), n_jobs=1)  # each rollout on every core
+    solved = []
+    assert solve_optimal(wanted, (31, 25), solved=solved, n_jobs=2) == in_turn
+    assert [(friction, grid) for _, friction, grid, _ in solved] == [(0.0, (31, 25)),
+                                                                    (0.02, (31, 25))]

@@ -22,7 +22,7 @@ def _parts(context: Context):
         ("report", lambda: write_report(context.db, context.out / "figures", oracle=True,
                                         grid=context.protocol.oracle_grid, jobs=jobs,
                                         command=context.command,
-                                        progress=context.progress)),
+                                        progress=context.progress, n_jobs=context.n_jobs)),
     ]
 
 

@@ -82,6 +82,32 @@ class StoredJob:
         return {**metrics, "wall_s": time.perf_counter() - start}
 
 
+def leaf_changes(a, b, prefix: str = "") -> list[tuple[str, object, object]]:
+    """The leaves (dict keys and list positions, dotted) where JSON values `a` and `b`
+    differ, with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [change for k in sorted(a.keys() | b.keys())
+                for change in leaf_changes(a.get(k), b.get(k), f"{prefix}{k}.")]
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [change for i, (x, y) in enumerate(zip(a, b, strict=True))
+                for change in leaf_changes(x, y, f"{prefix}{i}.")]
+    return [] if a == b else [(prefix.rstrip("."), a, b)]
+
+
+def run_results(metrics: dict) -> dict:
+    """A run's results: every metric but the timings (those ending in ``_s``)."""
+    return {k: v for k, v in metrics.items() if not k.endswith("_s")}
+
+
+def result_changes(stored: dict, fresh: dict) -> list[tuple[str, object, object]]:
+    """Where a rerun's metrics differ from its stored row's (`leaf_changes`, as
+    ``(dotted name, stored, fresh)``): every metric but the timings, over the metrics the
+    row holds (one a run reports since its row was stored is no difference). `fresh` as
+    the store holds it, JSON."""
+    stored = run_results(stored)
+    return leaf_changes(stored, {k: v for k, v in run_results(fresh).items() if k in stored})
+
+
 MAX_POINTS = 10_000  # frictions of one sweep
 
 

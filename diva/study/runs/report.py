@@ -130,41 +130,70 @@ def check_report_rows(rows: list[dict], path, oracle: bool) -> None:
                                     f"the oracle answers seeds below {MAX_ORACLE_SEED:,}")
 
 
-def optimal_steps(friction: float, grid: tuple[int, int], seeds: int,
-                  store: ResultStore | None = None,
-                  solved: list | None = None) -> dict[int, dict]:
+def _optimal_episodes(friction: float, grid: tuple[int, int], seeds: int,
+                      threads: int | None) -> list[dict]:
+    from diva.study.oracle import optimal_episodes, solve
+
+    return [{k: e[k] for k in ("seed", "steps", "success")}
+            for e in optimal_episodes(solve(friction, *grid, threads=threads), friction,
+                                      episodes=seeds)]
+
+
+def solve_optimal(wanted: list[tuple[float, int]], grid: tuple[int, int],
+                  store: ResultStore | None = None, solved: list | None = None,
+                  n_jobs: int = -1, progress: bool = False) -> dict[float, dict[int, dict]]:
     """The oracle's optimal episodes from the valley starts of seeds ``0 .. seeds - 1``
-    (``{seed: {"seed", "steps", "success"}}``): read from `store` where it holds them for
-    this model, friction and grid, else solved (value iteration) and appended to `solved`
-    as ``(model_hash, friction, grid, episodes)`` for the caller to store."""
-    from diva.study.oracle import model_hash, optimal_episodes, solve
+    (``{friction: {seed: {"seed", "steps", "success"}}}``) for each (friction, seeds) of
+    `wanted`: read from `store` where it holds them for this model, friction and grid,
+    else solved (value iteration) over `n_jobs` processes, one friction each (its rollout
+    on one thread: the same bits as on every core, each state's step its own), and
+    appended to `solved` as ``(model_hash, friction, grid, episodes)`` for the caller to
+    store."""
+    from joblib import delayed
+    from tqdm.auto import tqdm
+
+    from diva.study import parallel
+    from diva.study.oracle import model_hash
 
     key = model_hash()
-    stored = store.oracle_episodes(key, friction, grid) if store is not None else {}
-    if all(seed in stored for seed in range(seeds)):
-        return stored
-    found = {e["seed"]: {k: e[k] for k in ("seed", "steps", "success")}
-             for e in optimal_episodes(solve(friction, *grid), friction, episodes=seeds)}
-    if solved is not None:
-        solved.append((key, friction, grid, list(found.values())))
+    found, missing = {}, []
+    for friction, seeds in wanted:
+        stored = store.oracle_episodes(key, friction, grid) if store is not None else {}
+        if all(seed in stored for seed in range(seeds)):
+            found[friction] = stored
+        else:
+            missing.append((friction, seeds))
+    # One friction alone keeps every core for its rollout; several go one per process.
+    threads = None if len(missing) == 1 or n_jobs == 1 else 1
+    calls = (delayed(_optimal_episodes)(f, grid, seeds, threads) for f, seeds in missing)
+    results = (parallel(calls, n_jobs) if threads == 1
+               else (_optimal_episodes(f, grid, seeds, threads) for f, seeds in missing))
+    for (friction, _), episodes in zip(missing, tqdm(
+            results, total=len(missing), desc="oracle per friction",
+            disable=not progress), strict=True):
+        found[friction] = {e["seed"]: e for e in episodes}
+        if solved is not None:
+            solved.append((key, friction, grid, episodes))
     return found
 
 
 def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False,
-                     store: ResultStore | None = None, solved: list | None = None) -> str:
+                     store: ResultStore | None = None, solved: list | None = None,
+                     n_jobs: int = -1) -> str:
     """Mean optimality ratio (steps / the oracle's optimal steps from the run's start) per
     method and friction, over the runs that reached the goal (the oracle's episodes
-    through `optimal_steps`, kept in `store`; with `progress`, the frictions done so far
-    on stderr)."""
-    from tqdm.auto import tqdm
+    through `solve_optimal` over `n_jobs` processes, kept in `store`; with `progress`, the
+    frictions done so far on stderr)."""
 
     labels = sorted({series_label(r) for r in rows})
     frictions = sorted({r["friction"] for r in rows})
     lines = ["| friction | optimal steps (mean) | " + " | ".join(labels) + " |\n",
              "|---" * (2 + len(labels)) + "|\n"]
-    for f in tqdm(frictions, desc="oracle per friction", disable=not progress):
-        seeds = sorted({r["seed"] for r in rows if r["friction"] == f})
-        optimum = optimal_steps(f, grid, max(seeds) + 1, store, solved)
+    seeds_of = {f: sorted({r["seed"] for r in rows if r["friction"] == f}) for f in frictions}
+    optima = solve_optimal([(f, max(seeds_of[f]) + 1) for f in frictions], grid, store, solved,
+                           n_jobs, progress)
+    for f in frictions:
+        seeds, optimum = seeds_of[f], optima[f]
         reached = [optimum[s]["steps"] for s in seeds if optimum[s]["success"]]
         if not reached:
             lines.append(f"| {f:g} | unreachable | " + " | ".join("-" for _ in labels) + " |\n")
@@ -181,12 +210,14 @@ def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False,
 
 def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
                  oracle: bool = False, grid: tuple[int, int] = (341, 281), jobs=None,
-                 command: str | None = None, echo=None, progress: bool = False) -> dict:
+                 command: str | None = None, echo=None, progress: bool = False,
+                 n_jobs: int = -1) -> dict:
     """Writes ``fig2_friction.png`` and ``fig2_friction.md`` under `out` (with `oracle`,
     also the optimality ratios against the value-iteration oracle on `grid`). With
     `jobs`, only their runs are reported, and every one must be stored; `command` names
     the command in the page (default: the `diva report` one); `echo(line)` hears a
-    start line once the rows are read; `progress` shows the oracle's frictions."""
+    start line once the rows are read; `progress` shows the oracle's frictions, solved
+    over `n_jobs` processes."""
     from diva.viz import figures
 
     path = Path(db)
@@ -221,7 +252,7 @@ def write_report(db=DEFAULT_DB, out="report", sweep: str = "friction",
                 "\n## Optimality ratio\n\nSteps divided by the oracle's optimal steps from "
                 f"the same start (`diva.study.oracle`, grid {grid[0]} x {grid[1]}), mean over "
                 "the runs that reached the goal (their count in brackets).\n\n"
-                + optimality_table(rows, grid, progress, store, solved))
+                + optimality_table(rows, grid, progress, store, solved, n_jobs))
         finally:
             store.close()
         if keep and solved:

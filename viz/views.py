@@ -1,6 +1,6 @@
 """Recordings cut at their first, middle and last step, to look at in rerun's viewer.
 
-    python benchmarks/recording_views.py FOLDER
+    python -m diva.viz.views FOLDER
 
 Writes ``FOLDER/<name>_<first|middle|last>.rrd`` for the demo (`diva demo`), the rank
 iterates (`diva hill-car --iterations 2`; and ``iterates_tab.rrd``, opening on the tab of
@@ -12,7 +12,7 @@ time cursor shows at that step.
 `docs/recording.md` describes screenshots of these files in the web viewer
 (``rerun --serve-web FILE``, headless Chromium).
 
-    python benchmarks/recording_views.py --suite-default FOLDER
+    python -m diva.viz.views --suite-default FOLDER
 
 writes ``FOLDER/cartpole_swingup.rrd`` and ``FOLDER/walker_stand.rrd``: one episode each
 under the suite default, whole.
@@ -20,6 +20,7 @@ under the suite default, whole.
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -74,9 +75,12 @@ def suite_default(folder: Path) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--suite-default":
-        suite_default(Path(sys.argv[2]))
-    elif len(sys.argv) == 2:
-        main(Path(sys.argv[1]))
-    else:
-        sys.exit("usage: python benchmarks/recording_views.py [--suite-default] FOLDER")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("folder", type=Path, help="where the .rrd files are written")
+    parser.add_argument("--suite-default", action="store_true",
+                        help="one whole episode each of cartpole swingup and walker stand "
+                             "under the suite default, instead of the cuts")
+    args = parser.parse_args()
+    if args.folder.exists() and not args.folder.is_dir():
+        parser.error(f"{args.folder} is not a folder")
+    (suite_default if args.suite_default else main)(args.folder)
