@@ -1,27 +1,20 @@
 """How long the full protocol and the suite table would take on N machines, from the
-measured cost of each run, and the quick protocol on Ray against joblib.
+measured cost of each run.
 
     python benchmarks/distributed.py > docs/distributed.md
 
-Part 1 reads the wall time stored with each run of the full protocol and of the suite
+It reads the wall time stored with each run of the full protocol and of the suite
 table (docs/suite_tasks.md) in docs/results.sqlite (each measured with two workers on a
 2-core machine, by the code of the commit that ran it, under that machine's load) and
 schedules the runs, longest first, on N machines of two workers each (the local backend's
 default on such a machine): the projected wall time of the runs, against the bound
 max(total / workers, longest run).
-Part 2 runs `diva reproduce --quick` from an empty store in a temporary folder, once with
-the local joblib backend and once on a local Ray instance, two workers each, and times
-both (under a minute each on a 2-core machine).
+The full protocol on Ray beside joblib, measured: docs/PERFORMANCE.md.
 """
 
 import argparse
 import heapq
-import json
-import os
-import subprocess
 import sys
-import tempfile
-import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -64,16 +57,6 @@ def makespan(costs: list[float], workers: int) -> float:
     return max(free)
 
 
-def timed_quick(backend: str) -> float:
-    with tempfile.TemporaryDirectory() as folder:
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "diva.cli", "reproduce", "--quick", "--out", folder,
-                        "--backend", backend, "--jobs", str(WORKERS_PER_MACHINE), "--json"],
-                       check=True, capture_output=True, text=True,
-                       env={**os.environ, "PYTHONWARNINGS": "ignore"})
-        return time.perf_counter() - start
-
-
 def projection(name: str, costs: list[tuple[str, float]]) -> str:
     """The section of one table: its runs' stored costs summed per method, and their
     schedule on N machines against the bound."""
@@ -112,29 +95,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--db", type=Path, default=DOCS_STORE,
                         help="the store whose run times are read (default docs/results.sqlite)")
-    parser.add_argument("--no-ray", action="store_true", help="skip part 2")
     args = parser.parse_args()
     out = sys.stdout.write
     out(header("Distributed runs", "docs/distributed.md"))
     for name, costs in run_costs(args.db).items():
         out(projection(name, costs))
     out("What no backend spreads is left beside the runs: Fig. 1 and the oracle's solves "
-        "in the report run on the machine that drives the reproduction (the oracle's: "
-        "`docs/physics_floor.md`); the pages take seconds on a filled store.\n")
-    if args.no_ray:
-        return
-    local, ray = timed_quick("local"), timed_quick("ray")
-    out(f"\n## The quick protocol on Ray against joblib\n\n"
-        f"`diva reproduce --quick --out <empty folder> --jobs {WORKERS_PER_MACHINE}` "
-        f"(every part on a few runs), wall time of the whole command including the "
-        f"interpreter's start, the local joblib backend first, then `--backend ray` (a "
-        f"local Ray instance with {WORKERS_PER_MACHINE} workers, started by the command):"
-        f"\n\n| backend | wall s |\n|---|---|\n| local (joblib) | {local:.1f} |\n"
-        f"| ray (local instance) | {ray:.1f} |\n\n"
-        f"Ray takes {ray - local:.0f} s more on this protocol, whose runs last seconds. "
-        "The full protocol on Ray was not timed here.\n")
-    print(json.dumps({"local_s": local, "ray_s": ray}), file=sys.stderr)
-
+        "in the report run on the machine that drives the reproduction (the oracle one "
+        "friction per process over its cores: `docs/physics_floor.md`); the pages take "
+        "seconds on a filled store.\n")
 
 if __name__ == "__main__":
     main()

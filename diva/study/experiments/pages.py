@@ -55,11 +55,12 @@ PAGES = (
     # Engineering.
     Page("reproduce.md", "How long did the last `diva reproduce` take, per part?",
          "diva reproduce", "engineering"),
-    Page("PERFORMANCE.md", "How long does the paper's protocol take, and where does the "
-         "time go?", _B + "performance.py", "engineering"),
+    Page("PERFORMANCE.md", "How long does the paper's protocol take on joblib and on Ray, "
+         "and where does the time go?", _B + "performance.py", "engineering"),
     Page("physics_floor.md", "How much of the protocol's time is raw physics?",
          _B + "physics_floor.py", "engineering"),
-    Page("distributed.md", "How long would the protocol take on N machines or on Ray?",
+    Page("distributed.md", "How long would the protocol and the suite table take on N "
+         "machines?",
          _B + "distributed.py", "engineering"),
     Page("ranker_scaling.md", "How do the exact and fast rankers scale with "
          "constraints?", _B + "ranker_scaling.py", "engineering"),
