@@ -46,6 +46,8 @@ def _episodic(folder: Path, name: str, result, artifacts) -> list[Path]:
 
 
 def main(folder: Path) -> None:
+    """The first, middle and last cuts of the demo, the rank iterates, the pendulum and
+    the MuJoCo bicycle under `folder` (the module docstring)."""
     folder.mkdir(parents=True, exist_ok=True)
     result, artifacts = hill_car_run(HillCarConfig(friction=0.01), record=True)
     _episodic(folder, "demo", result, artifacts)
