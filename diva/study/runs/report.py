@@ -163,11 +163,13 @@ def solve_optimal(wanted: list[tuple[float, int]], grid: tuple[int, int],
             found[friction] = stored
         else:
             missing.append((friction, seeds))
-    # One friction alone keeps every core for its rollout; several go one per process.
-    threads = None if len(missing) == 1 or n_jobs == 1 else 1
-    calls = (delayed(_optimal_episodes)(f, grid, seeds, threads) for f, seeds in missing)
-    results = (parallel(calls, n_jobs) if threads == 1
-               else (_optimal_episodes(f, grid, seeds, threads) for f, seeds in missing))
+    # One friction alone (or one process) keeps every core for its rollout; several go
+    # one per process, each rolling out on one thread.
+    if len(missing) < 2 or n_jobs == 1:
+        results = (_optimal_episodes(f, grid, seeds, None) for f, seeds in missing)
+    else:
+        results = parallel((delayed(_optimal_episodes)(f, grid, seeds, 1)
+                            for f, seeds in missing), n_jobs)
     for (friction, _), episodes in zip(missing, tqdm(
             results, total=len(missing), desc="oracle per friction",
             disable=not progress), strict=True):
@@ -184,7 +186,6 @@ def optimality_table(rows: list[dict], grid=(341, 281), progress: bool = False,
     method and friction, over the runs that reached the goal (the oracle's episodes
     through `solve_optimal` over `n_jobs` processes, kept in `store`; with `progress`, the
     frictions done so far on stderr)."""
-
     labels = sorted({series_label(r) for r in rows})
     frictions = sorted({r["friction"] for r in rows})
     lines = ["| friction | optimal steps (mean) | " + " | ".join(labels) + " |\n",
