@@ -87,6 +87,9 @@ class FastRankSVM(RankSVM):
         return self.feature_map_.transform(points)
 
     def _expand(self) -> None:
+        c = self.feature_map_.components_
+        # The landmarks' squared norms, as `_features` summed them on every call.
+        self._component_norms = np.einsum("ij,ij->i", c, c)[None, :]
         self.support_vectors_ = self.feature_map_.components_
         self.dual_coef_ = self.feature_map_.normalization_.T @ self.coef_
 
@@ -94,7 +97,10 @@ class FastRankSVM(RankSVM):
         """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
         x = self._checked_states(states, "coef_")
         if x.ndim == 1:
-            return self.decision_function(x[None, :])[0]
+            return self._scores(x[None, :])[0]
+        return self._scores(x)
+
+    def _scores(self, x: np.ndarray) -> np.ndarray:
         return self._features(self._scaled(x)) @ self.coef_
 
     def grouped_decision_function(self, states: ArrayLike, size: int) -> np.ndarray:
@@ -118,7 +124,7 @@ class FastRankSVM(RankSVM):
         c = m.components_
         distances = -2 * (z @ c.T)
         distances += np.einsum("ij,ij->i", z, z)[:, None]
-        distances += np.einsum("ij,ij->i", c, c)[None, :]
+        distances += self._component_norms
         np.maximum(distances, 0, out=distances)
         distances *= -m.gamma
         np.exp(distances, out=distances)
@@ -199,7 +205,14 @@ class QuadraticRankSVM(FastRankSVM):
 
     def _features(self, z: np.ndarray) -> np.ndarray:
         i, j = self.monomials_
-        return np.hstack([np.ones((len(z), 1)), z, z[:, i] * z[:, j]])
+        d = z.shape[1]
+        # (1, z, z_i z_j) written into one array: np.hstack's values, without its
+        # temporaries (this runs on every decision of a model-free episode).
+        out = np.empty((len(z), 1 + d + len(i)))
+        out[:, 0] = 1.0
+        out[:, 1:1 + d] = z
+        np.multiply(z[:, i], z[:, j], out=out[:, 1 + d:])
+        return out
 
     def _expand(self) -> None:
         pass  # no kernel expansion: the utility is the weighted monomials

@@ -472,11 +472,18 @@ class Qutility(BaseEstimator):
         return values
 
     def _raw_q(self, states: np.ndarray) -> np.ndarray:
-        n = len(states)
-        repeated = np.repeat(states, self.n_actions, axis=0)
-        actions = np.tile(np.arange(self.n_actions), n)
-        values = self.ranker_.decision_function(self._inputs(repeated, actions))
-        return values.reshape(n, self.n_actions)
+        # `_inputs` of every (state, action), each state scaled once before it is
+        # repeated (elementwise: the same bits), scored without the ranker's input checks:
+        # this runs once per decision of a 30,000-step episode.
+        n, k = len(states), self.n_actions
+        scaled = (states[:, self.features_] - self.state_offset_) * self.state_factor_
+        d = scaled.shape[1]
+        inputs = np.empty((n * k, d + k))
+        inputs[:, :d] = np.repeat(scaled, k, axis=0)
+        one_hot = inputs[:, d:]
+        one_hot.fill(0.0)
+        one_hot.reshape(n, k, k)[:, np.arange(k), np.arange(k)] = self.action_scale
+        return self.ranker_._scores(inputs).reshape(n, k)
 
     def best_actions(self, states: ArrayLike) -> np.ndarray:
         """``argmax_a Q_U(s, a)`` per state (ties to the lowest index)."""

@@ -357,10 +357,15 @@ class RankSVM(BaseEstimator):
         """The utility U of each row of `states` ``(n, d)`` (or of one state ``(d,)``)."""
         x = self._checked_states(states, "dual_coef_")
         if x.ndim == 1:
-            return self.decision_function(x[None, :])[0]
+            return self._scores(x[None, :])[0]
+        return self._scores(x)
+
+    def _scores(self, x: np.ndarray) -> np.ndarray:
+        """`decision_function` of checked float states ``(n, d)``, without the checks (the
+        Qutility's per-decision path, `diva.qutility.Qutility.q_values`)."""
         rows = max(1, _KERNEL_CHUNK // len(self.dual_coef_))
         if len(x) > rows:  # a large batch in slices: the kernel block stays bounded
-            return np.concatenate([self.decision_function(x[i:i + rows])
+            return np.concatenate([self._utility(x[i:i + rows], len(x[i:i + rows]))
                                    for i in range(0, len(x), rows)])
         return self._utility(x, len(x))
 

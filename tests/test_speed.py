@@ -163,3 +163,25 @@ def test_kernel_on_distinct_states_equals_the_kernel_on_every_row(d):
                                RankSVM._pair_gram(full, b, w), rtol=1e-12, atol=1e-13)
     np.testing.assert_array_equal(RankSVM._pair_gram(small, row[b], row[w]),
                                   RankSVM._pair_gram(small[np.ix_(row, row)], b, w))
+
+
+@pytest.mark.parametrize("ranker", ["exact", "fast", "quadratic"])
+def test_q_values_equal_the_checked_path_bit_for_bit(ranker):
+    """`Qutility._raw_q` (each state scaled once, scored without the ranker's checks)
+    against the plain path: every (state, action) row built by `_inputs` and passed to the
+    ranker's `decision_function`."""
+    from diva.qutility import Qutility, Transitions
+
+    rng = np.random.default_rng(3)
+    states = rng.normal(size=(400, 4))
+    actions = rng.integers(5, size=400)
+    after = states + 0.1 * rng.normal(size=(400, 4))
+    q = Qutility(n_actions=5, n_pairs=300, kappa=0.3, ranker=ranker, action_scale=0.7,
+                 features=(0, 1, 3)).fit(Transitions(states, actions, after),
+                                        lambda x: -np.sum(np.asarray(x) ** 2, axis=-1))
+    probe = rng.normal(size=(7, 4))
+    plain = q.ranker_.decision_function(
+        q._inputs(np.repeat(probe, 5, axis=0), np.tile(np.arange(5), 7))).reshape(7, 5)
+    assert q._raw_q(probe).tobytes() == plain.tobytes()
+    assert q._raw_q(probe[:1]).tobytes() == q.ranker_.decision_function(
+        q._inputs(np.repeat(probe[:1], 5, axis=0), np.arange(5))).tobytes()
