@@ -130,28 +130,26 @@ def jobs(protocol: Protocol) -> list:
             + [suite_job(c) for _, _, c in screen_configs(size)])
 
 
-def flags(changes: dict) -> str:
-    """The changes as `diva suite` flags, in their order (each field's flag name,
-    `diva.study.flag_name`; the values as written, a tuple comma-joined)."""
-    from diva.study import flag_name
-    from diva.study.suite import SuiteConfig
+def flags(config, base) -> str:
+    """What turns `SuiteConfig` `base` into `config`, as `diva suite` flags
+    (`diva.study.config_flags`, the one rendering of config fields as flags)."""
+    from diva.study import config_flags
 
-    fields = {f.name: f for f in dataclasses.fields(SuiteConfig)}
-    return " ".join(f"--{flag_name(fields[k])} "
-                    + (",".join(v) if isinstance(v, tuple) else str(v))
-                    for k, v in changes.items())
+    return " ".join(config_flags(config, base))
 
 
 def declared_lines() -> list[str]:
     """One line per declared setting and reason (`DECLARED`), naming its tasks."""
+    from diva.study.suite import SuiteConfig
     from diva.tasks.suite import DECLARED
 
-    groups: dict = {}
+    base, groups = SuiteConfig(), {}
     for (d, t), declared in DECLARED.items():
         if declared.settings:
             key = (tuple(declared.settings.items()), declared.reason)
             groups.setdefault(key, []).append(f"`{d}/{t}`")
-    return [f"- {', '.join(names)}: `{flags(dict(settings))}` — {reason}.\n"
+    return [f"- {', '.join(names)}: "
+            f"`{flags(dataclasses.replace(base, **dict(settings)), base)}` — {reason}.\n"
             for (settings, reason), names in groups.items()]
 
 
@@ -162,11 +160,11 @@ def render(context: Context) -> str:
             + " | tasks at goal | mean of return ÷ goal (capped at 1) |\n"
             + "|" + "---|" * (len(size.tasks) + 3) + "\n")
     lines = []
-    for label, changes, configs in candidate_configs(size):
+    for label, _, configs in candidate_configs(size):
         means = [row["metrics"]["mean_return"]
                  for row in context.rows([suite_job(c) for c in configs], SWEEP)]
         goals = [GOALS[t] for t in size.tasks]
-        text = flags(changes)
+        text = flags(configs[0], config(size, size.tasks[0], {}))
         lines.append(f"| {label}{': `' + text + '`' if text else ''} | "
                      + " | ".join(f"{m:.0f}" for m in means)
                      + f" | {sum(m >= g for m, g in zip(means, goals, strict=True))} | "
@@ -174,9 +172,10 @@ def render(context: Context) -> str:
                      " |\n")
     screen = screen_configs(size)
     found = context.rows([suite_job(c) for _, _, c in screen], SWEEP)
-    rows = [f"| {d}/{t} | `{flags(changes)}` | {row['metrics']['mean_return']:.0f} | "
+    rows = [f"| {d}/{t} | `{flags(c, config(size, (d, t), {}))}` | "
+            f"{row['metrics']['mean_return']:.0f} | "
             + ", ".join(f"{r:.0f}" for r in row["metrics"]["returns"]) + " |\n"
-            for ((d, t), changes, _), row in zip(screen, found, strict=True)]
+            for ((d, t), _, c), row in zip(screen, found, strict=True)]
     return ("# How the suite default was chosen\n\n"
             f"{context.made_by(EXPERIMENT.name)} from its stored rows. Each candidate is one "
             "setting for every task: the screen's start (`START` in "
