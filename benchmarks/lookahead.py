@@ -45,7 +45,7 @@ def learned(args):
 
     config = default_variant("mujoco", steps=MAX_STEPS)  # no time limit: falls reset
     found = learn(config, 0)  # the utility is learned at the model's own timestep
-    env = found.env
+    env = found.task.env
     if args.timestep is not None:
         env = tasks.load("bicycle", "balance", {"random": 0, "timestep": args.timestep,
                                                 "time_limit": MAX_STEPS * 0.01})

@@ -65,7 +65,7 @@ def bicycle_episode(steps: int = 3000):
 
     config = default_variant("mujoco", steps=MAX_STEPS)
     learned = learn(config, 0)
-    env = learned.env
+    env = learned.task.env
     policy = diva.GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
     _, controls = diva.action_table(env)
 

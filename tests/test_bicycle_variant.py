@@ -183,7 +183,7 @@ def test_the_timestep_reaches_the_whole_mujoco_run_and_is_checked(cli_error):
     assert env.physics.model.opt.timestep == 0.005 and env._n_sub_steps == 2
     assert make_env(default_variant("mujoco"), 0).physics.model.opt.timestep == MODEL_TIMESTEP
     learned = learn(dataclasses.replace(coarse, mss=2, length=5, until="length"), 0)
-    assert learned.env.physics.model.opt.timestep == 0.005  # the MSS run at 5 ms
+    assert learned.task.env.physics.model.opt.timestep == 0.005  # the MSS run at 5 ms
     for args, message in ((["--timestep", "0.003"], "must divide"),
                           (["--timestep", "0"], "timestep"),
                           (["--model", "randlov", "--timestep", "0.005"], "MuJoCo")):

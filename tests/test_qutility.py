@@ -355,10 +355,10 @@ def test_the_mujoco_qutility_with_the_rider_sees_it_and_is_mirror_symmetric():
     config = model_free_variant("mujoco", transitions=250, pairs=300, mss=3, steps=20)
     assert config.q_rider
     learned = learn(config, 0)
-    task = bicycle_task(config, 0, np.random.default_rng(1), learned.env, learned.world)
-    before = learned.env.physics.get_state().copy()
+    task = bicycle_task(config, 0, np.random.default_rng(1), learned.task.env, learned.task.world)
+    before = learned.task.env.physics.get_state().copy()
     transitions = task.transitions(config.model_free)
-    np.testing.assert_array_equal(learned.env.physics.get_state(), before)
+    np.testing.assert_array_equal(learned.task.env.physics.get_state(), before)
     assert transitions.states.shape == (250, 6) == transitions.next_states.shape
     starts = transitions.states[::5, 4:]  # the rider's start, drawn in its box
     assert np.all(np.abs(starts) <= RIDER_START) and len(np.unique(starts[:, 1])) == 50
@@ -367,8 +367,8 @@ def test_the_mujoco_qutility_with_the_rider_sees_it_and_is_mirror_symmetric():
     assert config.q_box == 0.5 and np.all(np.abs(transitions.states[::5, :4]) <= half)
     assert np.abs(transitions.states[::5, :4]).max(axis=0).min() > 0.8 * half.min()
     assert np.all(transitions.states[::5] == transitions.states[4::5])  # one state, 5 actions
-    qutility = fit_qutility(config, learned.utility, np.random.default_rng(1), learned.env,
-                            learned.world)
+    qutility = fit_qutility(config, learned.utility, np.random.default_rng(1), learned.task.env,
+                            learned.task.world)
     states = np.random.default_rng(2).uniform(-0.02, 0.02, (7, 6))
     q = qutility.q_values(states)
     mirrored = qutility.q_values(states * -1.0)[:, qutility.mirror_actions_]

@@ -87,7 +87,7 @@ def test_greedy_episodes_agree_with_and_without_batching():
     config = dataclasses.replace(default_variant("mujoco"), mss=10, n_pairs=300, steps=150,
                                  initial_tilt=math.radians(3.0))
     learned = learn(config, 0)
-    env = learned.env
+    env = learned.task.env
     runs = []
     for batched in (True, False):
         policy = diva.GreedyPolicy(env, learned.utility, depth=config.depth,

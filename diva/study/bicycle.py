@@ -9,7 +9,7 @@ Randløv's analytic equations, `diva.tasks.randlov`). `BicycleConfig()` is the p
 (docs/bicycle.md), `model_free_variant(model)` its model-free one.
 
 Public pieces for benchmarks and recordings: `start_sampler`, `sample_sequences`,
-`bicycle_ranker`, `learn` (-> `Learned`), `fit_qutility`, `bicycle_run` (the preset's
+`bicycle_ranker`, `learn` (-> `pipeline.Learned`), `fit_qutility`, `bicycle_run` (the preset's
 run: result and artifacts), `run_once` (one stored row), `run_many`.
 """
 
@@ -28,7 +28,7 @@ from diva.baselines.steering import SteeringController
 from diva.checks import check_int, check_real
 from diva.errors import InvalidInputError
 from diva.evaluation import evaluate, summarize
-from diva.features import FeatureUtility, feature_indices, select_symmetry
+from diva.features import feature_indices, select_symmetry
 from diva.iteration import Iterate, IterationSettings, Run
 from diva.lookahead import GreedyPolicy, LookAhead
 from diva.mss import (
@@ -402,6 +402,7 @@ class BicycleTask(pipeline.Task):
 
     event = "fall"
     iteration_settings = ITERATION_SETTINGS
+    world: MuJoCoSimulator | None = None  # the MuJoCo model's own-step simulator
 
     def __init__(self, config: BicycleConfig, seed: int, rng=None):
         self.config, self.seed = config, seed
@@ -642,44 +643,22 @@ def bicycle_ranker(config: BicycleConfig, seed: int):
     return pipeline.make_utility_ranker(config.ranking, BicycleTask(config, seed))
 
 
-@dataclasses.dataclass
-class Learned:
-    """Everything run `seed` learns from and learns.
-
-    Attributes:
-      env: the MuJoCo environment (None on Randløv's model).
-      rng: the run's generator after sampling the MSS (the Qutility draws from it next).
-      sequences: the MSS, full 4-D states.
-      ranker: the ranker fitted on the selected features of `sequences`.
-      utility: `ranker` called on full states (what the look-ahead scores leaves with).
-      world: the MuJoCo environment's own-step simulator (None on Randløv's model),
-        built once and handed to everything that generates data on it.
-    """
-
-    env: object
-    rng: np.random.Generator
-    sequences: list[np.ndarray]
-    ranker: object
-    utility: FeatureUtility
-    world: MuJoCoSimulator | None = None
-
-
-def learn(config: BicycleConfig, seed: int) -> Learned:
-    """The MSS of run `seed` and the utility ranked from them."""
+def learn(config: BicycleConfig, seed: int) -> pipeline.Learned:
+    """The MSS of run `seed` and the utility ranked from them (`pipeline.Learned`; its
+    `task` holds the environment, the run's generator after the MSS — the Qutility draws
+    from it next — and on MuJoCo the own-step simulator `world`, built once)."""
     config.validate()
-    task = bicycle_task(config, seed)
-    learned = pipeline.learn(task, config.ranking)
-    return Learned(task.env, task.rng, learned.sequences, learned.ranker, learned.utility,
-                   getattr(task, "world", None))
+    return pipeline.learn(bicycle_task(config, seed), config.ranking)
 
 
-def iterate_bicycle_utility(config: BicycleConfig, learned: Learned, seed: int,
+def iterate_bicycle_utility(config: BicycleConfig, learned: pipeline.Learned, seed: int,
                             stop: bool = True, progress: bool = False) -> list[Iterate]:
     """Rank policy iteration (`diva.iteration`, the fall as the event) from run `seed`'s
     plain utility: greedy runs of at most `config.iteration_steps` from random leans, a
     fixed held-out set of leans. Their seeds are drawn from `seed` above 2**31, apart
     from every balance episode's seed."""
-    task = bicycle_task(config, seed, learned.rng, learned.env, learned.world)
+    done = learned.task
+    task = bicycle_task(config, seed, done.rng, done.env, done.world)
     return pipeline.iterate(task, config.ranking, config.iteration, learned.utility,
                             learned.sequences, stop=stop, progress=progress)
 

@@ -144,6 +144,8 @@ class Learned:
       record: the JSON-ready iteration record (`diva.iteration.iteration_record`), or {}.
       transitions: control steps run to learn `chosen` (the MSS, and every iteration run).
       utility_s: seconds spent on the MSS and the plain ranker.
+      task: the task it was learned on, with its environment and its generator as
+        learning left it (what later stages draw from next), or None.
     """
 
     sequences: list[np.ndarray]
@@ -154,6 +156,7 @@ class Learned:
     record: dict
     transitions: int
     utility_s: float
+    task: Task | None = None
 
 
 @dataclasses.dataclass
@@ -290,7 +293,8 @@ def learn(task: Task, ranking: Ranking, iteration: Iteration | None = None,
         chosen = best_iterate(history).utility
         record = iteration_record(history)
         transitions = record["transitions"]
-    return Learned(sequences, ranker, utility, history, chosen, record, transitions, utility_s)
+    return Learned(sequences, ranker, utility, history, chosen, record, transitions, utility_s,
+                   task)
 
 
 def fit_qutility(task: Task, model_free: ModelFree, utility) -> Qutility:

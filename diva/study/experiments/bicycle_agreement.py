@@ -56,15 +56,16 @@ def agreement_run(seed: int, states: int, **fields) -> dict:
 
     config = stored_config(BicycleConfig, fields)
     learned = learn(config, seed)
-    qutility = fit_qutility(config, learned.utility, learned.rng, learned.env, learned.world)
+    done = learned.task
+    qutility = fit_qutility(config, learned.utility, done.rng, done.env, done.world)
     probe = np.random.default_rng(seed).uniform(*NEAR_UPRIGHT, (states, 4))
     if config.model == "mujoco":
-        learned.env.reset()
+        learned.task.env.reset()
         sim = set_state = None  # the look-ahead on the env's own physics
     else:
         sim = RandlovBicycle(config.actions, noise=0.0)
         set_state = sim.set_state
-    same = model_based_agreement(learned.env, qutility, learned.utility, probe,
+    same = model_based_agreement(learned.task.env, qutility, learned.utility, probe,
                                  depth=config.depth, hold=config.hold, simulator=sim,
                                  set_state=set_state)
     counts = np.bincount(qutility.best_actions(probe), minlength=5)

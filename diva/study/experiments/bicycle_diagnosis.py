@@ -50,7 +50,7 @@ def leaf_spread(learned, rng: np.random.Generator, n_states: int) -> tuple[float
     from diva.lookahead import LookAhead
     from diva.simulator import MuJoCoSimulator
 
-    env = learned.env
+    env = learned.task.env
     lookahead = LookAhead(MuJoCoSimulator.from_env(env), learned.utility, depth=1, hold=5)
     u = learned.utility.decision_function
     ratios_h, ratios_t = [], []

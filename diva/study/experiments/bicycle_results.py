@@ -126,7 +126,7 @@ def trajectory_figure(context: Context) -> list[str]:
     policy = GreedyPolicy(env, learned.utility, depth=config.depth, hold=config.hold)
     (episode,) = evaluate(env, policy, seed=0, record=True)
     states = episode["states"][:steps + 1]
-    dt = learned.env.control_timestep()
+    dt = learned.task.env.control_timestep()
     return [str(figures.bicycle_trajectory(
         states, dt, context.out / TRAJECTORY_FIGURE, "MuJoCo bicycle, default DIVA variant "
         f"(run seed 0), the first {steps * dt:g} s"))]

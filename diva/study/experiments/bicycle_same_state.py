@@ -61,9 +61,9 @@ def same_state_run(seed: int, exact: bool, along_falls: bool | None, steps: int,
     controls = np.array(list(control_table(config.actions, drive=0.0).values()))
     learned = learn(config, seed)
     if along_falls is None:
-        qutility = fit_qutility(config, learned.utility, learned.rng)
+        qutility = fit_qutility(config, learned.utility, learned.task.rng)
     else:
-        rng = learned.rng
+        rng = learned.task.rng
         bike = RandlovBicycle(config.actions, seed=rng.integers(2**63))
         start = start_sampler(config)
 

@@ -84,8 +84,8 @@ def signal_run(seed: int, model: str, states: int, draws: int, holds) -> dict:
 
     learned = learn(default_variant(model), 0)
     utility = learned.utility.decision_function
-    sims = None if model == "randlov" else (MuJoCoSimulator.from_env(learned.env),
-                                            MuJoCoSimulator.from_env(learned.env,
+    sims = None if model == "randlov" else (MuJoCoSimulator.from_env(learned.task.env),
+                                            MuJoCoSimulator.from_env(learned.task.env,
                                                                      through_task=True))
     rng = np.random.default_rng(seed)
     box = np.array(BOX)
@@ -99,7 +99,7 @@ def signal_run(seed: int, model: str, states: int, draws: int, holds) -> dict:
             for a in range(n_actions):
                 nominal, noisy = (_randlov_outcomes(state, a, hold, rng, draws)
                                   if model == "randlov" else
-                                  _mujoco_outcomes(learned.env, sims, state, a, hold, rng,
+                                  _mujoco_outcomes(learned.task.env, sims, state, a, hold, rng,
                                                    draws))
                 nominal_gain[a] = float(utility(nominal[None])[0]) - base
                 noisy_gain[a] = utility(noisy) - base
