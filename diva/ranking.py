@@ -52,6 +52,10 @@ MAX_CONSTRAINTS = 10_000_000
 _KERNEL_CHUNK = 2**26
 _SCORE_BLOCK = 1024  # rows of the pair comparison matrix `score` holds at once
 _GRAM_ROWS = 16  # rows of the pair kernel `_pair_gram` builds at once (~1 MB at 6,000 pairs)
+# libsvm's row cache (MB). On a precomputed gram a row it does not hold is a gather from the
+# gram, cheaper than faulting in a large cache anew at every fit; the results do not depend
+# on it (the cache holds the rows' values, not a different arithmetic).
+_SVM_CACHE_MB = 100
 
 
 def constraint_count(lengths, constraints: str = "sampled", n_pairs: int = 2000) -> int:
@@ -292,7 +296,7 @@ class RankSVM(BaseEstimator):
         row = row.reshape(-1)
         gram = self._pair_gram(self._kernel(distinct, distinct), row[b], row[w])
         labels = np.concatenate([np.ones(p), -np.ones(p)])
-        svc = SVC(kernel="precomputed", C=self.C / 2.0, tol=1e-4, cache_size=500)
+        svc = SVC(kernel="precomputed", C=self.C / 2.0, tol=1e-4, cache_size=_SVM_CACHE_MB)
         svc.fit(gram, labels)
         scale = max(1.0, float(np.abs(svc.dual_coef_).max()))
         if abs(float(svc.intercept_[0])) > 1e-3 * scale:

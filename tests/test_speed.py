@@ -185,3 +185,18 @@ def test_q_values_equal_the_checked_path_bit_for_bit(ranker):
     assert q._raw_q(probe).tobytes() == plain.tobytes()
     assert q._raw_q(probe[:1]).tobytes() == q.ranker_.decision_function(
         q._inputs(np.repeat(probe[:1], 5, axis=0), np.arange(5))).tobytes()
+
+
+def test_the_svm_row_cache_size_leaves_the_fit_as_it_is(monkeypatch):
+    """libsvm's row cache holds rows' values, not another arithmetic: a 1 MB cache (most
+    rows recomputed from the gram) fits the same utility, bit for bit."""
+    import diva.ranking
+
+    rng = np.random.default_rng(5)
+    walk = np.cumsum(rng.normal(size=(300, 3)), axis=0)
+    fitted = []
+    for megabytes in (diva.ranking._SVM_CACHE_MB, 1):
+        monkeypatch.setattr(diva.ranking, "_SVM_CACHE_MB", megabytes)
+        ranker = diva.RankSVM(gamma=1.0, C=10.0, n_pairs=1500).fit([walk])
+        fitted.append((ranker.dual_coef_.tobytes(), ranker.support_vectors_.tobytes()))
+    assert fitted[0] == fitted[1]
