@@ -369,8 +369,8 @@ class RankSVM(BaseEstimator):
         Qutility's per-decision path, `diva.qutility.Qutility.q_values`)."""
         rows = max(1, _KERNEL_CHUNK // len(self.dual_coef_))
         if len(x) > rows:  # a large batch in slices: the kernel block stays bounded
-            return np.concatenate([self._utility(x[i:i + rows], len(x[i:i + rows]))
-                                   for i in range(0, len(x), rows)])
+            chunks = (x[i:i + rows] for i in range(0, len(x), rows))
+            return np.concatenate([self._utility(chunk, len(chunk)) for chunk in chunks])
         return self._utility(x, len(x))
 
     def grouped_decision_function(self, states: ArrayLike, size: int) -> np.ndarray:
